@@ -10,18 +10,21 @@ C compiler at install), stale (a source edited since: its hash differs) or
 refused (``FLIGHTSIM_JIT=1``), goes to ``cueing.batch`` and the JIT. Both
 routes compute the same frames bit for bit.
 
-Signatures as in ``cueing.batch``.
+Signatures as in ``cueing.batch``. A serial call runs on the calling thread's
+block workspace (:func:`workspace`, made once and reused by both routes), so
+a caller stepping frame by frame allocates nothing.
 """
 
 from __future__ import annotations
 
 import importlib
 import os
+import threading
 
 import numpy as np
 
 from cueing.layout import LANES, N_STATE
-from cueing.plant.layout import N_OUT
+from cueing.plant.layout import BLOCK_LEN, N_OUT
 
 _UNSET = object()
 _compiled = _UNSET
@@ -51,6 +54,17 @@ def compiled():
     return _compiled
 
 
+_threads = threading.local()  # each thread's block workspace, made on first use
+
+
+def workspace() -> np.ndarray:
+    """The calling thread's block workspace (``cueing.plant.layout.BLOCK_LEN`` float64), reused by every serial call."""
+    w = getattr(_threads, "w", None)
+    if w is None:
+        w = _threads.w = np.zeros(BLOCK_LEN)
+    return w
+
+
 def _fits(*arrays) -> bool:
     return all(a.dtype == np.float64 and a.flags.c_contiguous for a in arrays)
 
@@ -59,7 +73,7 @@ def run_open_loop_chunk(P, S, inputs, out, k0):
     """``cueing.batch.run_open_loop_chunk``, compiled ahead of time for up to ``LANES`` rows."""
     mod = compiled() if P.shape[0] <= LANES else None
     if mod is not None and _fits(P, S, inputs, out):
-        mod.open_loop(P, S, inputs, out, int(k0))
+        mod.open_loop(P, S, inputs, out, int(k0), workspace())
     else:
         from cueing.batch import run_open_loop_chunk as jit
 
@@ -70,7 +84,7 @@ def run_closed_loop_chunk(P, PP, S, PS, Y, inputs, out, fb, metrics, k0):
     """``cueing.batch.run_closed_loop_chunk``, compiled ahead of time for up to ``LANES`` rows."""
     mod = compiled() if P.shape[0] <= LANES else None
     if mod is not None and _fits(P, PP, S, PS, Y, inputs, out, fb, metrics):
-        mod.closed_loop(P, PP, S, PS, Y, inputs, out, fb, metrics, int(k0))
+        mod.closed_loop(P, PP, S, PS, Y, inputs, out, fb, metrics, int(k0), workspace())
     else:
         from cueing.batch import run_closed_loop_chunk as jit
 

@@ -29,9 +29,10 @@ MODULE = "_aot_drivers"  # cueing._aot_drivers; cueing.aot imports it
 
 _M2 = "float64[:, ::1]"  # the drivers' argument types: C-contiguous float64 (cueing.aot checks)
 _M3 = "float64[:, :, ::1]"
+_W = "float64[::1]"  # the calling thread's block workspace (cueing.aot.workspace)
 SIGNATURES = {
-    "open_loop": f"void({_M2}, {_M2}, {_M2}, {_M3}, int64)",
-    "closed_loop": f"void({_M2}, {_M2}, {_M2}, {_M2}, {_M2}, {_M2}, {_M3}, {_M3}, {_M2}, int64)",
+    "open_loop": f"void({_M2}, {_M2}, {_M2}, {_M3}, int64, {_W})",
+    "closed_loop": f"void({_M2}, {_M2}, {_M2}, {_M2}, {_M2}, {_M2}, {_M3}, {_M3}, {_M2}, int64, {_W})",
     "source_digest": "int64()",
 }
 

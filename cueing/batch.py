@@ -3,7 +3,9 @@
 The drivers cut the N configurations into blocks of ``LANES`` and run each
 block's frames in order on one block workspace (``cueing.layout``: structure
 of arrays, the loop over configurations innermost and contiguous), blocks in
-parallel (numba prange). Every configuration computes the same operations
+parallel (numba prange), each on a workspace of its own; a serial call reuses
+the calling thread's (``cueing.aot.workspace``), so a caller stepping frame by
+frame (the fly loop under ``--realtime``) allocates nothing. Every configuration computes the same operations
 whatever block or lane it lands in, so configuration i of a batch computes
 exactly what a single run of it computes (tests assert equality to the bit).
 
@@ -14,14 +16,13 @@ command over [t_k, t_k+1) (zero-order hold).
 
 from __future__ import annotations
 
-import threading
-
 import numba as nb
 import numpy as np
 
 from cueing.aot import closed_loop_state  # noqa: F401  (re-exported: one definition, numba-free)
 from cueing.constants import G_FPS2
-from cueing.core import KERNEL, core_frame, core_load, core_outputs, core_reset, core_store, new_block
+from cueing.aot import workspace
+from cueing.core import KERNEL, block_clear, core_frame, core_load, core_outputs, core_reset, core_store, new_block
 from cueing.layout import LANES, METRIC_NAMES, N_AIRCRAFT_INPUTS, N_INPUTS, N_METRICS, N_STATE, M, O, P, U  # noqa: F401
 from cueing.plant import N_OUT as N_PLANT_OUT
 from cueing.plant import (OUT_ACCEL_MEAS_V, OUT_AZ_CAB_FPS2, OUT_PHI_MEAS_DEG, OUT_PSI_MEAS_DEG,
@@ -101,8 +102,8 @@ def closed_loop_frame(w, n, PP, PS, Y, i0, a_in, k):
 
 
 @nb.njit(**KERNEL)
-def _open_loop_block(P_rows, S_rows, inputs, out, k0, i0, n):
-    w = new_block()
+def _open_loop_block(P_rows, S_rows, inputs, out, k0, i0, n, w):
+    block_clear(w, n)
     core_load(w, P_rows, S_rows, i0, n)
     record = out.shape[1] == inputs.shape[0]
     for kk in range(inputs.shape[0]):
@@ -120,8 +121,8 @@ def _open_loop_block(P_rows, S_rows, inputs, out, k0, i0, n):
 
 
 @nb.njit(**KERNEL)
-def _closed_loop_block(P_rows, PP, S_rows, PS, Y, inputs, out, fb, metrics, k0, i0, n):
-    w = new_block()
+def _closed_loop_block(P_rows, PP, S_rows, PS, Y, inputs, out, fb, metrics, k0, i0, n, w):
+    block_clear(w, n)
     core_load(w, P_rows, S_rows, i0, n)
     for i in range(n):
         if k0 == 0:
@@ -162,14 +163,14 @@ def _parallel(n: int, t: int) -> bool:
 def _open_loop_par(P_rows, S_rows, inputs, out, k0):
     n = P_rows.shape[0]
     for b in nb.prange((n + LANES - 1) // LANES):
-        _open_loop_block(P_rows, S_rows, inputs, out, k0, b * LANES, min(LANES, n - b * LANES))
+        _open_loop_block(P_rows, S_rows, inputs, out, k0, b * LANES, min(LANES, n - b * LANES), new_block())
 
 
 @nb.njit(**KERNEL)
-def _open_loop_ser(P_rows, S_rows, inputs, out, k0):
+def _open_loop_ser(P_rows, S_rows, inputs, out, k0, w):
     n = P_rows.shape[0]
     for b in range((n + LANES - 1) // LANES):
-        _open_loop_block(P_rows, S_rows, inputs, out, k0, b * LANES, min(LANES, n - b * LANES))
+        _open_loop_block(P_rows, S_rows, inputs, out, k0, b * LANES, min(LANES, n - b * LANES), w)
 
 
 @nb.njit(parallel=True, **KERNEL)
@@ -177,15 +178,15 @@ def _closed_loop_par(P_rows, PP, S_rows, PS, Y, inputs, out, fb, metrics, k0):
     n = P_rows.shape[0]
     for b in nb.prange((n + LANES - 1) // LANES):
         _closed_loop_block(P_rows, PP, S_rows, PS, Y, inputs, out, fb, metrics, k0, b * LANES,
-                           min(LANES, n - b * LANES))
+                           min(LANES, n - b * LANES), new_block())
 
 
 @nb.njit(**KERNEL)
-def _closed_loop_ser(P_rows, PP, S_rows, PS, Y, inputs, out, fb, metrics, k0):
+def _closed_loop_ser(P_rows, PP, S_rows, PS, Y, inputs, out, fb, metrics, k0, w):
     n = P_rows.shape[0]
     for b in range((n + LANES - 1) // LANES):
         _closed_loop_block(P_rows, PP, S_rows, PS, Y, inputs, out, fb, metrics, k0, b * LANES,
-                           min(LANES, n - b * LANES))
+                           min(LANES, n - b * LANES), w)
 
 
 def run_open_loop_chunk(P, S, inputs, out, k0):
@@ -194,8 +195,10 @@ def run_open_loop_chunk(P, S, inputs, out, k0):
     through every row of P (N, N_PARAMS), state S (N, N_STATE) updated in
     place (reset from the chunk's first frame at k0 == 0); ``out`` (N, T,
     N_OUTPUTS) is written when its T matches."""
-    drive = _open_loop_par if _parallel(P.shape[0], inputs.shape[0]) else _open_loop_ser
-    drive(P, S, inputs, out, k0)
+    if _parallel(P.shape[0], inputs.shape[0]):
+        _open_loop_par(P, S, inputs, out, k0)
+    else:
+        _open_loop_ser(P, S, inputs, out, k0, workspace())
 
 
 def run_closed_loop_chunk(P, PP, S, PS, Y, inputs, out, fb, metrics, k0):
@@ -209,8 +212,10 @@ def run_closed_loop_chunk(P, PP, S, PS, Y, inputs, out, fb, metrics, k0):
     accumulate into ``metrics``. ``out`` (N, T, N_OUTPUTS) and ``fb`` (N, T,
     plant outputs) are written when their T matches, else (T = 0) only the metrics.
     """
-    drive = _closed_loop_par if _parallel(P.shape[0], inputs.shape[0]) else _closed_loop_ser
-    drive(P, PP, S, PS, Y, inputs, out, fb, metrics, k0)
+    if _parallel(P.shape[0], inputs.shape[0]):
+        _closed_loop_par(P, PP, S, PS, Y, inputs, out, fb, metrics, k0)
+    else:
+        _closed_loop_ser(P, PP, S, PS, Y, inputs, out, fb, metrics, k0, workspace())
 
 
 def run_open_loop(P, inputs, out):
@@ -243,22 +248,12 @@ def _step_rows(P_rows, S_rows, U_rows, out, reset, w):
         core_store(w, S_rows, i0, n)
 
 
-_threads = threading.local()  # step_batch's workspace, one per thread, made on first use
-
-
-def _workspace() -> np.ndarray:
-    w = getattr(_threads, "w", None)
-    if w is None:
-        w = _threads.w = new_block()
-    return w
-
-
 def step_batch(P, S, U_rows, out):
     """The live driver: one frame of every row, inputs U (N, 9), outputs (N, N_OUTPUTS).
     Allocates nothing (the workspace is the calling thread's, reused)."""
-    _step_rows(P, S, U_rows, out, False, _workspace())
+    _step_rows(P, S, U_rows, out, False, workspace())
 
 
 def reset_batch(P, S, U_rows):
     """Reset every row with its first frame's inputs U (N, 9)."""
-    _step_rows(P, S, U_rows, np.zeros((P.shape[0], 0)), True, _workspace())
+    _step_rows(P, S, U_rows, np.zeros((P.shape[0], 0)), True, workspace())

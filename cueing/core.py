@@ -49,9 +49,9 @@ import numpy as np
 from cueing import trig
 from cueing.blocks import LANE, ab2, ab2_lag, clamp, euler_lag, rate_limit_toward, sos_settle, sos_step, table_factor
 from cueing.constants import D2R, G_FPS2, R2D, RAD2DEG
-from cueing.layout import AXES, CORE_BLOCK_LEN, LANES, N_INPUTS, N_OUTPUTS, N_PARAMS, N_STATE, O, P, S, T, U
+from cueing.layout import AXES, LANES, N_INPUTS, N_OUTPUTS, N_PARAMS, N_STATE, O, P, S, T, U
 from cueing.params import compile_params  # noqa: F401  (re-exported; numba-free, for the compiled replay path)
-from cueing.plant.kernel import PLANT_BLOCK_LEN
+from cueing.plant.layout import BLOCK_LEN
 
 KERNEL = dict(cache=True, error_model="numpy")  # numpy error model: no zero-division branch blocks vectorisation
 
@@ -620,5 +620,15 @@ def core_outputs(w, i, out):
 @nb.njit(**KERNEL)
 def new_block():
     """A zeroed block workspace: the core's ``CORE_SLOTS`` slots of ``LANES``
-    values, then the plant's (``cueing.plant.kernel.PLANT_SLOTS``, closed loop)."""
-    return np.zeros(CORE_BLOCK_LEN + PLANT_BLOCK_LEN)
+    values, then the plant's (``cueing.plant.layout.PLANT_SLOTS``, closed loop)."""
+    return np.zeros(BLOCK_LEN)
+
+
+@nb.njit(**KERNEL)
+def block_clear(w, n):
+    """Lanes 0 .. n-1 of every slot of a reused block workspace set to 0: to a
+    block of n configurations it is then what ``new_block`` gives (no lane reads
+    another, and the block-wide flags sit in lane 0), without allocating."""
+    for slot in range(w.shape[0] // LANES):
+        for i in range(n):
+            w[slot * LANES + i] = 0.0

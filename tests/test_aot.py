@@ -19,6 +19,7 @@ from cueing.aot_build import MODULE, build, digest_int
 from cueing.layout import N_METRICS, N_OUTPUTS
 from cueing.params import compile_params
 from cueing.plant import N_OUT, build_plant
+from cueing.plant.layout import BLOCK_LEN
 from cueing.presets import load_config
 from flightsim.replay import replay
 from maneuvers import histories
@@ -69,17 +70,19 @@ def test_compiled_and_jit_drivers_agree_bit_for_bit(compiled):
     n, t = P.shape[0], h.n_frames
     u = np.column_stack([h[c] for c in ("ax_fps2", "ay_fps2", "az_fps2", "p_dps", "qbar_psf")])
     runs = []
-    for closed, opened in ((compiled.closed_loop, compiled.open_loop), (batch._closed_loop_ser, batch._open_loop_ser)):
+    # one route on a fresh workspace, the other on one left dirty (as a reused one is): same bits
+    for (closed, opened), w in (((compiled.closed_loop, compiled.open_loop), np.zeros(BLOCK_LEN)),
+                                ((batch._closed_loop_ser, batch._open_loop_ser), np.full(BLOCK_LEN, 1e300))):
         S, PS, Y = batch.closed_loop_state(n, PS0)
         out, fb, m = np.zeros((n, t, N_OUTPUTS)), np.zeros((n, t, N_OUT)), np.zeros((n, N_METRICS))
         half = t // 2  # two chunks: the state carried across a call boundary too
-        closed(P, PP, S, PS, Y, np.ascontiguousarray(u[:half]), out[:, :half].copy(), fb[:, :half].copy(), m, 0)
+        closed(P, PP, S, PS, Y, np.ascontiguousarray(u[:half]), out[:, :half].copy(), fb[:, :half].copy(), m, 0, w)
         o2, f2 = np.zeros((n, t - half, N_OUTPUTS)), np.zeros((n, t - half, N_OUT))
-        closed(P, PP, S, PS, Y, np.ascontiguousarray(u[half:]), o2, f2, m, half)
+        closed(P, PP, S, PS, Y, np.ascontiguousarray(u[half:]), o2, f2, m, half, w)
         # open loop on the closed loop's own feedback, as a logged run would be replayed
         u9 = np.column_stack([u[half:], f2[0, :, :4]])
         S9, o9 = np.zeros((n, S.shape[1])), np.zeros((n, t - half, N_OUTPUTS))
-        opened(P, S9, u9, o9, 0)
+        opened(P, S9, u9, o9, 0, w)
         runs.append((S, PS, Y, o2, f2, m, S9, o9))
     for a, b in zip(*runs):
         assert a.tobytes() == b.tobytes()

@@ -19,19 +19,8 @@ from numba import njit
 from cueing import trig
 from cueing.blocks import LANE, clamp
 from cueing.constants import D2R, G_FPS2
-from cueing.layout import CORE_BLOCK_LEN, LANES
+from cueing.layout import LANES
 from cueing.plant.layout import *  # noqa: F401,F403  (the layout, numba-free: building a plant loads no JIT)
-
-# ---- block workspace: the plant's slots follow the core's in a block workspace
-# (cueing.layout), LANES values per slot, so a closed-loop frame runs core and
-# plant across configurations on one array.
-PLANT_SLOTS = N_PARAMS + N_STATE + N_OUT + 1
-WP = CORE_BLOCK_LEN                   # parameter k of lane i at WP + k LANES + i
-WS = WP + N_PARAMS * LANES            # state
-WY = WS + N_STATE * LANES             # outputs (the sensors the next core frame reads)
-WT_DYN_V = WY + N_OUT * LANES         # scratch: accelerometer-path output of "lti"/"identified"
-PLANT_BLOCK_LEN = PLANT_SLOTS * LANES
-
 
 _GAMMA = np.uint64(0x9E3779B97F4A7C15)
 _M1 = np.uint64(0xBF58476D1CE4E5B9)

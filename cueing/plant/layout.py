@@ -10,6 +10,7 @@ stack as rows of one 2-D array. Angles in deg, rates in deg/s.
 
 # largest order of the "lti" / "identified" accelerometer-path state space (declared
 # with the configuration it bounds)
+from cueing.layout import CORE_BLOCK_LEN, LANES
 from cueing.plant.config import LTI_MAX_ORDER  # noqa: F401
 
 # Output vector written by plant_step / plant_output.
@@ -86,3 +87,14 @@ S_PITCH_CMD_V = _take(1)  # command held over the last frame (feed-through of "l
 S_ACC_NEXT = _take(LTI_MAX_ORDER)  # scratch for the in-place state-space update
 N_STATE = _n
 del _n, _take
+
+# ---- block workspace: the plant's slots follow the core's in a block workspace
+# (cueing.layout), LANES values per slot, so a closed-loop frame runs core and
+# plant across configurations on one array.
+PLANT_SLOTS = N_PARAMS + N_STATE + N_OUT + 1
+WP = CORE_BLOCK_LEN                   # parameter k of lane i at WP + k LANES + i
+WS = WP + N_PARAMS * LANES            # state
+WY = WS + N_STATE * LANES             # outputs (the sensors the next core frame reads)
+WT_DYN_V = WY + N_OUT * LANES         # scratch: accelerometer-path output of "lti"/"identified"
+PLANT_BLOCK_LEN = PLANT_SLOTS * LANES
+BLOCK_LEN = CORE_BLOCK_LEN + PLANT_BLOCK_LEN  # float64 values of one closed-loop block workspace

@@ -16,6 +16,7 @@ command over [t_k, t_k+1) (zero-order hold).
 
 from __future__ import annotations
 
+import cueing.jit  # noqa: F401  (first: numba's vector width, see there)
 import numba as nb
 import numpy as np
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 
+import cueing.jit  # noqa: F401  (first: numba's vector width, see there)
 import numba as nb
 import numpy as np
 

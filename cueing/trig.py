@@ -30,6 +30,7 @@ from __future__ import annotations
 import math
 from fractions import Fraction
 
+import cueing.jit  # noqa: F401  (first: numba's vector width, see there)
 import numba as nb
 import numpy as np
 

@@ -14,6 +14,7 @@ stage, branch-free so it vectorises across configurations).
 import math
 
 import numpy as np
+import cueing.jit  # noqa: F401  (first: numba's vector width, see there)
 from numba import njit
 
 from cueing import trig

@@ -1,10 +1,14 @@
 """The arithmetic of one flight frame, as a numba kernel: formation geometry,
 divergence checks, the scripted pilot, the frame's recorded row.
 
-The frame loop (``flightsim.fly.loop``) reads the JSBSim values of both
-aircraft into ``x`` (layout ``X_NAMES``, one tuple assignment), calls
-:func:`frame_step`, and hands the controls it leaves in ``fs`` back to JSBSim:
-the per-frame Python is property reads and writes only.
+The frame loop (``flightsim.fly.loop``) packs the JSBSim values of both
+aircraft into ``x`` (layout ``X_NAMES``; one ``struct.pack_into`` of the
+receiver's every frame, of the tanker's when it has stepped), calls
+:func:`frame` and hands the controls it leaves in ``fs`` back to JSBSim: the
+per-frame Python is property reads and writes around one compiled call. Every
+array the frame works on is a view of one flat buffer (:func:`work_buffer`),
+so that call unboxes one array, not eleven (numba's per-argument dispatch
+cost was most of the frame's).
 
 Geometry (``flightsim.fly.geometry``): both aircraft in the local flat-earth
 frame, the tanker carried forward at its velocity to the receiver's time
@@ -26,6 +30,7 @@ from __future__ import annotations
 import math
 
 import numba as nb
+import numpy as np
 
 from cueing.core import KERNEL
 from flightsim.fdm import KTS_TO_FPS
@@ -50,13 +55,45 @@ X_NAMES = (
 N_X = len(X_NAMES)
 
 # the fixed data of the flight: local frame, formation point and limits
-(LAT0, LON0, H0, R_M, R_N_COS, OFF_X, OFF_Y, OFF_Z, CAPTURE, LOST, RENDEZVOUS_MAX, SETTLE, THR_TRIM) = range(13)
-N_GEO = 13
+(LAT0, LON0, H0, R_M, R_N_COS, OFF_X, OFF_Y, OFF_Z, CAPTURE, LOST, RENDEZVOUS_MAX, SETTLE, THR_TRIM, DT) = range(14)
+N_GEO = 14
 # what a frame leaves: the controls, the largest error, in formation now / ever
 STICK_P, STICK_R, THR, ERR, INSIDE, CAPTURED = range(6)
 N_FS = 6
 # statuses
 FLYING, NOT_FINITE, GROUND, DEPARTED, NO_FUEL, LOST_FORMATION, NO_RENDEZVOUS = range(7)
+
+
+# the parts of the flat buffer frame() runs on, in order
+W_X, W_GEO, W_FS, W_G, W_OPP, W_OPS, W_BUF, W_NOISE, W_T, W_U, W_ROWS = range(11)
+
+
+def work_buffer(parts: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+    """``parts`` (W_X .. W_ROWS; 1-D or 2-D float arrays) copied into one flat buffer:
+    (buffer, layout: per part its offset, rows, columns; the parts' views of the buffer)."""
+    lay = np.zeros((len(parts), 3), dtype=np.int64)
+    at = 0
+    for i, a in enumerate(parts):
+        r, c = a.shape if a.ndim == 2 else (1, a.shape[0])
+        lay[i] = at, r, c
+        at += r * c
+    w = np.empty(at)
+    views = []
+    for (o, r, c), a in zip(lay.tolist(), parts):
+        v = w[o:o + r * c].reshape(a.shape)
+        v[...] = a
+        views.append(v)
+    return w, lay, views
+
+
+@nb.njit(**KERNEL)
+def _vec(w, lay, i):
+    return w[lay[i, 0]:lay[i, 0] + lay[i, 2]]
+
+
+@nb.njit(**KERNEL)
+def _mat(w, lay, i):
+    return w[lay[i, 0]:lay[i, 0] + lay[i, 1] * lay[i, 2]].reshape((lay[i, 1], lay[i, 2]))
 
 
 @nb.njit(**KERNEL)
@@ -108,3 +145,14 @@ def frame_step(x, geo, g, opp, ops, buf, noise, fs, k, u, rows, j):
     for i in range(len(vals)):
         rows[j, i] = vals[i]
     return FLYING
+
+
+@nb.njit(**KERNEL)
+def frame(w, lay, k, j):
+    """:func:`frame_step` of frame ``k`` (row ``j`` of the block) on the views of ``w``
+    (layout ``lay`` of :func:`work_buffer`); also the frame's time into ``t[j]``."""
+    geo = _vec(w, lay, W_GEO)
+    _vec(w, lay, W_T)[j] = k * geo[DT]
+    return frame_step(_vec(w, lay, W_X), geo, _vec(w, lay, W_G), _mat(w, lay, W_OPP), _mat(w, lay, W_OPS),
+                      _mat(w, lay, W_BUF), _mat(w, lay, W_NOISE), _vec(w, lay, W_FS), k, _mat(w, lay, W_U),
+                      _mat(w, lay, W_ROWS), j)

@@ -29,6 +29,7 @@ of fuel, or the formation is lost (see ``Formation``).
 from __future__ import annotations
 
 import math
+import struct
 import time
 from dataclasses import dataclass
 
@@ -42,10 +43,10 @@ from cueing.plant import N_OUT as N_PLANT_OUT
 from cueing.plant import build_plant
 from flightsim.errors import FlightsimError
 from flightsim.fdm import FDM, KTS_TO_FPS
-from flightsim.fly.frame import (CAPTURE, DEPARTED, ERR, FUEL_RESERVE_LBS, GROUND, H0, INSIDE, LAT0,
+from flightsim.fly.frame import (CAPTURE, DEPARTED, DT, ERR, FUEL_RESERVE_LBS, GROUND, H0, INSIDE, LAT0,
                                  LON0, LOST, LOST_FORMATION, N_FS, N_GEO, N_X, NO_FUEL, NO_RENDEZVOUS, NOT_FINITE, OFF_X,
                                  OFF_Y, OFF_Z, PHI, R_M, R_N_COS, RENDEZVOUS_MAX, SETTLE, STICK_P, STICK_R, THR,
-                                 THR_TRIM, X_NAMES, frame_step)
+                                 THR_TRIM, W_FS, W_X, X_NAMES, frame, work_buffer)
 from flightsim.fly.geometry import LocalFrame
 from flightsim.fly.guidance import FormationPilot
 from flightsim.fly.scenario import Scenario, frames
@@ -358,13 +359,13 @@ class Flight:
         sc, n, nc, dt = self.sc, self.n, len(self.configs), self.dt_s
         rec = FlightRecord(self.configs, dt, 60.0, np.zeros((nc, N_METRICS)))
         sinks = (*observers, rec.add)
-        rx, tk, pilot, frame = self.rx, self.tk, self.pilot, self.frame
-        get = [rx.node(p).get_double_value for p in RECEIVER_READS] + [tk.fdm.node(p).get_double_value
-                                                                          for p in TANKER_READS]
+        rx, tk, pilot, lf = self.rx, self.tk, self.pilot, self.frame
+        rx_get = [rx.node(p).get_double_value for p in RECEIVER_READS]
+        tk_get = [tk.fdm.node(p).get_double_value for p in TANKER_READS]
         # the receiver's reads, then the tanker's, in the layout of flightsim.fly.frame.X_NAMES
         (g_lat, g_lon, g_h, g_phi, g_th, g_psi, g_alpha, g_beta, g_vt, g_vc, g_mach, g_nz, g_hdot, g_q, g_r, g_vn, g_ve,
-         g_hagl, g_fuel, g_ax, g_ay, g_az, g_p, g_qbar, r_time,
-         t_lat, t_lon, t_h, t_phi, t_th, t_psi, t_vt, t_hdot, t_vn, t_ve, t_time) = get
+         g_hagl, g_fuel, g_ax, g_ay, g_az, g_p, g_qbar, r_time) = rx_get
+        t_lat, t_lon, t_h, t_phi, t_th, t_psi, t_vt, t_hdot, t_vn, t_ve, t_time = tk_get
         node = rx.node
         s_elev = node("fcs/elevator-cmd-norm").set_double_value
         s_ail = node("fcs/aileron-cmd-norm").set_double_value
@@ -374,18 +375,24 @@ class Flight:
         refuel = [(tank.set_double_value, tank.get_double_value()) for tank in tanks]
         fm = sc.formation
         geo = np.zeros(N_GEO)
-        geo[[LAT0, LON0, H0, R_M, R_N_COS, OFF_X, OFF_Y, OFF_Z, CAPTURE, LOST, RENDEZVOUS_MAX, SETTLE, THR_TRIM]] = (
-            frame.lat0_rad, frame.lon0_rad, frame.h0_ft, frame.r_m_ft, frame.r_n_cos_ft, -fm.aft_ft, fm.right_ft,
+        geo[[LAT0, LON0, H0, R_M, R_N_COS, OFF_X, OFF_Y, OFF_Z, CAPTURE, LOST, RENDEZVOUS_MAX, SETTLE, THR_TRIM, DT]] = (
+            lf.lat0_rad, lf.lon0_rad, lf.h0_ft, lf.r_m_ft, lf.r_n_cos_ft, -fm.aft_ft, fm.right_ft,
             fm.below_ft, fm.capture_ft, fm.lost_ft, fm.rendezvous_max_ft, round(sc.settle_s / dt),
-            self.rx_trim.throttle_norm)
-        x, fs = np.zeros(N_X), np.zeros(N_FS)
-        g, opp, ops, buf, noise = pilot.g, pilot.opp, pilot.ops, pilot.buf, pilot.noise
-        # the block: preallocated rows the frames fill; the cueing core runs every cue_every frames
+            self.rx_trim.throttle_norm, dt)
+        # the block: preallocated rows the frames fill; the cueing core runs every cue_every frames.
+        # Everything the frame kernel touches lives in one flat buffer w (the pilot's state too).
         B = BLOCK_FRAMES
+        w, lay, (x, geo, fs, pilot.g, pilot.opp, pilot.ops, pilot.buf, pilot.noise, t_b, U, rows) = work_buffer(
+            [np.zeros(N_X), geo, np.zeros(N_FS), pilot.g, pilot.opp, pilot.ops, pilot.buf, pilot.noise, np.zeros(B),
+             np.zeros((B, len(PILOT_STATION))), np.zeros((B, N_ROW))])
+        wv = memoryview(w)                      # the controls read back as floats
+        i_sp, i_sr, i_thr, i_inside = (int(lay[W_FS, 0]) + i for i in (STICK_P, STICK_R, THR, INSIDE))
+        pack_rx = struct.Struct(f"{len(RECEIVER_READS)}d").pack_into
+        pack_tk = struct.Struct(f"{len(TANKER_READS)}d").pack_into
+        at_rx, at_tk = 8 * int(lay[W_X, 0]), 8 * (int(lay[W_X, 0]) + len(RECEIVER_READS))
         cue_every = 1 if realtime or telemetry is not None or plant_step is not None else B
         step = run_closed_loop_chunk if plant_step is None else plant_step
         tel_every = telemetry.every if telemetry is not None else 0
-        t_b, U, rows = np.empty(B), np.empty((B, len(PILOT_STATION))), np.empty((B, N_ROW))
         O, F = np.empty((nc, B, N_OUTPUTS)), np.empty((nc, B, N_PLANT_OUT))
         o_c, f_c = np.empty((nc, cue_every, N_OUTPUTS)), np.empty((nc, cue_every, N_PLANT_OUT))
         P, PP, S, PS, Y, M = self.P, self.PP, self.S, self.PS, self.Y, rec.metrics
@@ -421,6 +428,7 @@ class Flight:
         n_sub, tk_every = self.n_sub, self.tk_every
         every = max(1, int(round(1.0 / dt)))
         sub = 0
+        pack_tk(w, at_tk, *(get() for get in tk_get))
         t_wall0 = time.perf_counter()
         late_sq = 0.0
         stopped = ""
@@ -440,21 +448,19 @@ class Flight:
                         # an overrun: count it and re-anchor the schedule (a simulator drops the deficit)
                         rec.overruns += 1
                         t_wall0 += late
-                # --- both aircraft at t_k; the frame's checks, pilot and row
-                x[:] = (g_lat(), g_lon(), g_h(), g_phi(), g_th(), g_psi(), g_alpha(), g_beta(), g_vt(), g_vc(),
-                        g_mach(), g_nz(), g_hdot(), g_q(), g_r(), g_vn(), g_ve(), g_hagl(), g_fuel(),
-                        g_ax(), g_ay(), g_az(), g_p(), g_qbar(), r_time(),
-                        t_lat(), t_lon(), t_h(), t_phi(), t_th(), t_psi(), t_vt(), t_hdot(), t_vn(), t_ve(), t_time())
-                status = frame_step(x, geo, g, opp, ops, buf, noise, fs, k, U, rows, j)
+                # --- both aircraft at t_k (the tanker's as of its last step); the frame's checks, pilot and row
+                pack_rx(w, at_rx, g_lat(), g_lon(), g_h(), g_phi(), g_th(), g_psi(), g_alpha(), g_beta(), g_vt(),
+                        g_vc(), g_mach(), g_nz(), g_hdot(), g_q(), g_r(), g_vn(), g_ve(), g_hagl(), g_fuel(),
+                        g_ax(), g_ay(), g_az(), g_p(), g_qbar(), r_time())
+                status = frame(w, lay, k, j)
                 if status:
                     stopped = _why(status, x, fs, k * dt)
                     break
-                s_elev(fs[STICK_P])
-                s_ail(fs[STICK_R])
-                thr = fs[THR]
+                s_elev(wv[i_sp])
+                s_ail(wv[i_sr])
+                thr = wv[i_thr]
                 for s in s_thr:
                     s(thr)
-                t_b[j] = k * dt
                 # --- cueing core and plant, every cue_every frames; the block to the observers when full
                 if j + 1 - cued == cue_every:
                     cue(j + 1)
@@ -469,8 +475,10 @@ class Flight:
                     sub += 1
                     if sub % tk_every == 0:
                         tk_step()
+                        pack_tk(w, at_tk, t_lat(), t_lon(), t_h(), t_phi(), t_th(), t_psi(), t_vt(), t_hdot(), t_vn(),
+                                t_ve(), t_time())
                 if k % every == 0:
-                    if fs[INSIDE]:
+                    if wv[i_inside]:
                         for set_lbs, lbs in refuel:     # the boom gives back what the engines burnt
                             set_lbs(lbs)
                     if progress is not None:

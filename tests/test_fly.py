@@ -201,11 +201,12 @@ def test_flight_record_keeps_bounded_memory_and_exact_statistics(monkeypatch):
     monkeypatch.setattr(loop, "KEEP_FRAMES", 1000)
     rec = loop.FlightRecord([load_config("final")], 1.0 / 60.0, 10.0, np.zeros((1, 8)))
     rng = np.random.default_rng(2)
-    n, m = 4500, 600
+    n = 4500
     az = -32.174 + rng.standard_normal(n)
     dx = rng.standard_normal(n)
-    for k0 in range(0, n, m):
-        k1 = min(n, k0 + m)
+    # blocks of uneven sizes, so the window's ring wraps inside a block and the stride doubles mid-block
+    bounds = [0, *(k for k in np.cumsum(np.resize([170, 600, 37, 411], 20)).tolist() if k < n), n]
+    for k0, k1 in zip(bounds[:-1], bounds[1:]):
         station = np.zeros((k1 - k0, 5))
         station[:, 2] = az[k0:k1]
         rows = np.zeros((k1 - k0, loop.N_ROW))

@@ -79,7 +79,7 @@ TANKER_READS = ("position/lat-geod-rad", "position/long-gc-rad", "position/h-sl-
                 "velocities/v-north-fps", "velocities/v-east-fps", "simulation/sim-time-sec")
 """The JSBSim properties read every frame, in the order of ``flightsim.fly.frame.X_NAMES``."""
 
-BLOCK_FRAMES = 600
+BLOCK_FRAMES = 120
 """Frames per block (10 s at 60 Hz): the unit of cueing runs and of recording writes."""
 KEEP_FRAMES = 2 ** 15
 """Frames the FlightRecord keeps for plots (9 min at 60 Hz); longer flights keep every 2nd, 4th, ... frame."""
@@ -96,7 +96,10 @@ N_ROW = _at
 TOPICS = ("/aircraft/pilot_station", "/aircraft/state", "/tanker/state", "/formation/error", "/pilot/controls",
           "/cueing/command", "/cueing/internal", "/plant/feedback", "/plant/truth")
 _FE = ROW_SLICES["/formation/error"].start
-_PC = ROW_SLICES["/pilot/controls"].start
+_INSIDE = _FE + FORMATION_ERROR.index("in_formation")
+_PC = ROW_SLICES["/pilot/controls"].start + PILOT_CONTROLS.index("pitch_stick")
+_AZ, _QBAR = PILOT_STATION.index("az_fps2"), PILOT_STATION.index("qbar_psf")
+_HELD = OUTPUT_NAMES.index("input_held")
 
 
 def _why(status: int, x: np.ndarray, fs: np.ndarray, t_s: float) -> str:
@@ -188,31 +191,40 @@ class FlightRecord:
         self.az_min, self.az_max = math.inf, -math.inf
         self.window_frames = max(1, int(round(window_s / dt_s)))
         self.tail_names = ("t_s", "dx_ft", "dy_ft", "dz_ft", "in_formation", "az_fps2", "pitch_stick", "qbar_psf")
-        self.tail = np.empty((0, len(self.tail_names)))     # the last window's frames
+        self._tail = np.empty((self.window_frames, len(self.tail_names)))   # the last window's frames, a ring
 
     def add(self, b: Block) -> None:
         m = len(b.t_s)
         self.n = b.k0 + m
-        held = b.cueing[:, :, OUTPUT_NAMES.index("input_held")]
-        self.held_frames += (held > 0.5).sum(axis=1)
-        inside = np.flatnonzero(b.rows[:, _FE + FORMATION_ERROR.index("in_formation")] > 0.5)
-        if self.capture_s is None and inside.size:
-            self.capture_s = float(b.t_s[inside[0]])
-        az = b.station[:, PILOT_STATION.index("az_fps2")]
+        self.held_frames += np.count_nonzero(b.cueing[:, :, _HELD] > 0.5, axis=1)
+        if self.capture_s is None:
+            inside = np.flatnonzero(b.rows[:, _INSIDE] > 0.5)
+            if inside.size:
+                self.capture_s = float(b.t_s[inside[0]])
+        az = b.station[:, _AZ]
         if b.k0 == 0:
             self.az_ref = float(az[0])
         d = az - self.az_ref
         self.az_sums += (m, d.sum(), (d * d).sum())
         self.az_min, self.az_max = min(self.az_min, float(az.min())), max(self.az_max, float(az.max()))
-        fe = b.rows[:, _FE:_FE + 4]
-        new = np.column_stack([b.t_s, fe, az, b.rows[:, _PC + PILOT_CONTROLS.index("pitch_stick")],
-                               b.station[:, PILOT_STATION.index("qbar_psf")]])
-        self.tail = np.concatenate([self.tail, new])[-self.window_frames:]
+        # the window's ring: frame k in row k % window_frames
+        W = self.window_frames
+        k = max(b.k0, self.n - W)
+        while k < self.n:                               # at most two runs: up to the ring's end, from its start
+            k1 = min(self.n, k - k % W + W)
+            i0, i1 = k - b.k0, k1 - b.k0
+            r = self._tail[k % W:k % W + i1 - i0]
+            r[:, 0] = b.t_s[i0:i1]
+            r[:, 1:5] = b.rows[i0:i1, _FE:_FE + 4]
+            r[:, 5] = az[i0:i1]
+            r[:, 6] = b.rows[i0:i1, _PC]
+            r[:, 7] = b.station[i0:i1, _QBAR]
+            k = k1
         # the kept frames: every stride-th, halved when full
-        ks = np.arange(b.k0, b.k0 + m)
         while True:
-            sel = np.flatnonzero(ks % self.stride == 0)
-            if self._kept + len(sel) <= KEEP_FRAMES:
+            first = -b.k0 % self.stride                 # the block's first frame on the stride
+            n_sel = len(range(first, m, self.stride))
+            if self._kept + n_sel <= KEEP_FRAMES:
                 break
             half = (self._kept + 1) // 2
             for a in (self._t, self._station, self._rows):
@@ -221,7 +233,7 @@ class FlightRecord:
                 a[:, :half] = a[:, :self._kept:2]
             self._kept = half
             self.stride *= 2
-        j0, j1 = self._kept, self._kept + len(sel)
+        j0, j1, sel = self._kept, self._kept + n_sel, slice(first, m, self.stride)
         self._t[j0:j1] = b.t_s[sel]
         self._station[j0:j1] = b.station[sel]
         self._rows[j0:j1] = b.rows[sel]
@@ -237,7 +249,9 @@ class FlightRecord:
 
     def window(self) -> dict[str, np.ndarray]:
         """Every frame of the last ``window_s`` (or less if fewer were flown): formation error, a_z, stick, q-bar."""
-        return {c: self.tail[:, i] for i, c in enumerate(self.tail_names)}
+        W, at = self.window_frames, self.n % self.window_frames
+        tail = self._tail[:self.n] if self.n < W else np.concatenate([self._tail[at:], self._tail[:at]])
+        return {c: tail[:, i] for i, c in enumerate(self.tail_names)}
 
 
 class _Mangen:

@@ -17,18 +17,32 @@ MANGEN override); replaying it reproduces the cueing outputs exactly.
 
 from __future__ import annotations
 
+import fcntl
 import multiprocessing
 import os
+import pickle
 import queue
+import select
 import signal
+import struct
 from pathlib import Path
 
+# mcap and zstandard: the writer's imports (maneuvers.io imports them on its first MCAP), loaded
+# before it forks so that a flight does not pay for importing them again in every writer
+import mcap.data_stream  # noqa: F401
+import mcap.records  # noqa: F401
+import mcap.well_known  # noqa: F401
+import mcap.writer  # noqa: F401
+import numpy as np
 import tomli_w
+import zstandard  # noqa: F401
 
 from cueing.config import CueingConfig
+from cueing.layout import N_OUTPUTS
+from cueing.plant import N_OUT as N_PLANT_OUT
 from flightsim.configio import to_toml
 from flightsim.errors import FlightsimError
-from flightsim.fly.loop import Block, _TOPIC_FIELDS
+from flightsim.fly.loop import N_ROW, PILOT_STATION, Block, _TOPIC_FIELDS
 from flightsim.fly.scenario import Scenario, scenario_mapping
 from maneuvers.io import FrameWriter
 
@@ -42,6 +56,12 @@ def _metadata(sc: Scenario, cfg: CueingConfig) -> dict:
             "scenario": {"name": sc.name, "toml": tomli_w.dumps(scenario_mapping(sc))}}
 
 
+_HEAD = struct.Struct("<4q")
+"""A message to the writer: kind, first frame, frames, payload bytes; then the payload."""
+BLOCK, COMMIT, DISCARD = range(3)
+_SIGNALS = {signal.SIGINT, signal.SIGTERM}
+
+
 class Recorder:
     """The recordings of one flight, a block observer: ``Recorder(sc, configs, paths)``,
     ``flight.run([recorder])``, then :meth:`close`. Files are atomic (written beside
@@ -50,24 +70,40 @@ class Recorder:
 
     The files are written by a writer process forked at the start, block by block
     while the flight flies on (the JSON formatting holds the GIL, so a thread would
-    take its time from the flight's); at most ``PENDING`` blocks wait for it. It
-    ignores SIGINT and SIGTERM (the flight ends it: the terminal's Ctrl-C reaches
-    both) and, should the flight's process die, removes its temporaries and exits."""
+    take its time from the flight's). A block goes to it as its raw float64 arrays
+    down a pipe (no pickling, no feeder thread), written whole with SIGINT and SIGTERM
+    held back so an interrupt never leaves half a block in it; the pipe holds at most
+    ``PIPE_BYTES`` (then the flight waits for the writer). The writer ignores SIGINT and
+    SIGTERM (the flight ends it: the terminal's Ctrl-C reaches both) and, should the
+    flight's process die, removes its temporaries and exits."""
 
-    PENDING = 2
+    PIPE_BYTES = 1 << 20
 
     def __init__(self, sc: Scenario, configs: list[CueingConfig], paths: list[Path]) -> None:
         if len(paths) > 1:
             paths[0].parent.mkdir(exist_ok=True)
         self.paths = paths
         self.n = 0
+        self._fd = -1
         ctx = multiprocessing.get_context("fork")
-        self._blocks = ctx.Queue(maxsize=self.PENDING)
+        r, w = os.pipe()
+        try:
+            fcntl.fcntl(w, fcntl.F_SETPIPE_SZ, self.PIPE_BYTES)
+        except OSError:
+            pass                            # the system's limit is lower: the default size works too
         self._replies = ctx.Queue()
-        self._proc = ctx.Process(target=_writer, args=(sc, configs, paths, self._blocks, self._replies),
+        self._proc = ctx.Process(target=_writer, args=(sc, configs, paths, r, w, self._replies),
                                  name="flightsim-recorder", daemon=True)
-        self._proc.start()
-        self._reply()                       # the files are open (or the error why not)
+        try:
+            self._proc.start()
+        finally:
+            os.close(r)
+        self._fd = w
+        try:
+            self._reply()                   # the files are open (or the error why not)
+        except BaseException:
+            self._close_pipe()
+            raise
 
     def _reply(self):
         while True:
@@ -79,39 +115,79 @@ class Recorder:
                     raise FlightsimError(f"recording {self.paths[0]}: the writer process ended "
                                          f"(exit {self._proc.exitcode})") from None
         if kind == "error":
+            self._close_pipe()
             self._proc.join()
             raise FlightsimError(value)
         return value
 
+    def _close_pipe(self) -> None:
+        if self._fd >= 0:
+            os.close(self._fd)
+            self._fd = -1
+
+    def _send(self, kind: int, k0: int, m: int, payload: list) -> None:
+        """One message to the writer, written whole: SIGINT and SIGTERM wait until it is in the pipe
+        (and the frames counted), so an interrupt lands before or after it, never inside."""
+        try:
+            signal.pthread_sigmask(signal.SIG_BLOCK, _SIGNALS)
+            data = memoryview(b"".join([_HEAD.pack(kind, k0, m, sum(memoryview(p).nbytes for p in payload)),
+                                        *payload]))
+            while data:
+                data = data[os.write(self._fd, data):]
+            self.n += m
+        except BrokenPipeError:
+            self._reply()                   # the writer's error
+            raise FlightsimError(f"recording {self.paths[0]}: the writer process ended") from None
+        finally:
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, _SIGNALS)
+
     def __call__(self, block: Block) -> None:
-        """Queue a block (copied: the flight reuses its rows) for the writer."""
+        """Send a block (its arrays' bytes: the flight reuses them) to the writer."""
         if not self._replies.empty():
             self._reply()                   # the writer failed: its error, now
-        b = Block(block.k0, block.t_s.copy(), block.station.copy(), block.rows.copy(), block.cueing.copy(),
-                  block.plant.copy())
-        self._blocks.put(("block", b))
-        self.n += len(b.t_s)
+        self._send(BLOCK, block.k0, len(block.t_s), [np.ascontiguousarray(a) for a in (
+            block.t_s, block.station, block.rows, block.cueing, block.plant)])
 
     def close(self, stopped: str = "") -> list[Path]:
         """Write what is queued and commit every recording, noting the frames flown and why
         the flight stopped early (none when fewer than two frames were flown); their paths."""
-        if not self._proc.is_alive() and self._replies.empty():
+        if self._fd < 0 or (not self._proc.is_alive() and self._replies.empty()):
+            self._close_pipe()
             return []
         if self.n < 2:
-            self._blocks.put(("discard", None))
+            self._send(DISCARD, 0, 0, [])
         else:
-            self._blocks.put(("commit", {"flight": {"frames": str(self.n), "stopped": stopped}}))
+            self._send(COMMIT, 0, 0, [pickle.dumps({"flight": {"frames": str(self.n), "stopped": stopped}})])
         try:
             return [Path(p) for p in self._reply()]
         finally:
+            self._close_pipe()
             self._proc.join()
 
 
-def _writer(sc: Scenario, configs: list[CueingConfig], paths: list[Path], blocks, replies) -> None:
+def _read(fd: int, n: int, parent: int) -> bytes:
+    """``n`` bytes from the pipe; exits (leaving nothing behind) should the flight's process be gone."""
+    parts = []
+    while n:
+        if not select.select([fd], [], [], 1.0)[0]:
+            if os.getppid() != parent:
+                raise SystemExit(1)
+            continue
+        part = os.read(fd, n)
+        if not part:                        # the flight's end of the pipe closed without a commit
+            raise SystemExit(1)
+        parts.append(part)
+        n -= len(part)
+    return b"".join(parts)
+
+
+def _writer(sc: Scenario, configs: list[CueingConfig], paths: list[Path], fd: int, flight_fd: int, replies) -> None:
     """The writer process: open the files, write each block, commit or discard on request."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    os.close(flight_fd)
     parent = os.getppid()
+    nc = len(configs)
     writers: list[FrameWriter] = []
     try:
         names = ["t_s"]
@@ -121,21 +197,24 @@ def _writer(sc: Scenario, configs: list[CueingConfig], paths: list[Path], blocks
             writers.append(FrameWriter(p, names, _metadata(sc, cfg), {t: _TOPIC_FIELDS[t] for t in EXTRA_TOPICS}))
         replies.put(("ready", None))
         while True:
-            try:
-                kind, value = blocks.get(timeout=1.0)
-            except queue.Empty:
-                if os.getppid() != parent:  # the flight's process is gone: leave nothing behind
-                    raise SystemExit(1) from None
-                continue
-            if kind == "block":
+            kind, k0, m, size = _HEAD.unpack(_read(fd, _HEAD.size, parent))
+            payload = _read(fd, size, parent)
+            if kind == BLOCK:
+                flat = np.frombuffer(payload)
+                parts, at = [], 0
+                for shape in ((m,), (m, len(PILOT_STATION)), (m, N_ROW), (nc, m, N_OUTPUTS), (nc, m, N_PLANT_OUT)):
+                    size = int(np.prod(shape))
+                    parts.append(flat[at:at + size].reshape(shape))
+                    at += size
+                value = Block(k0, *parts)
                 extra = {t: value.topic(t) for t in EXTRA_TOPICS}
                 for i, w in enumerate(writers):
                     cols: dict = {}
                     for topic in FRAME_TOPICS:
                         cols.update(value.topic(topic, i))
                     w.write(cols, extra)
-            elif kind == "commit":
-                replies.put(("done", [str(w.commit(value)) for w in writers]))
+            elif kind == COMMIT:
+                replies.put(("done", [str(w.commit(pickle.loads(payload))) for w in writers]))
                 return
             else:
                 for w in writers:

@@ -5,9 +5,12 @@ tanker, scripted pilot, cueing core and plant at 60 Hz, and the MCAP recording
 (its writer process included). The same flight without the recording is timed
 too, to split the cost.
 The bare run steps a trimmed f18 for the same simulated time (14,400 steps at
-120 Hz) with nothing else. Both run in this process, alternately, best of
+120 Hz) with nothing else. All three run in this process, alternately, after
+one untimed round (first-use costs: page faults, the first fork), best of
 --repeat; the ratio is what the speed target bounds (<= 2.0), and the flight's
-own speed against real time is reported too (target >= 100x).
+own speed against real time is reported too (target >= 100x). The machine's
+load average is printed with the figures: on a shared machine the recording's
+writer process competes for a core, which the ratio then shows.
 
     python bench/fly_speed.py [--repeat 3]
 
@@ -17,6 +20,7 @@ Last line: fly_over_bare_jsbsim=<ratio>
 from __future__ import annotations
 
 import argparse
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -36,7 +40,7 @@ def main() -> None:
     steps = int(round(sc.duration_s * sc.rates.fdm_hz))
     fly_s, bare_s, norec_s = [], [], []
     with tempfile.TemporaryDirectory() as tmp:
-        for _ in range(a.repeat):
+        for i in range(a.repeat + 1):          # round 0 untimed
             flight = Flight(sc, [load_config(sc.cueing.config)])
             t0 = time.perf_counter()
             fly_recorded(flight, [Path(tmp) / "fc1.mcap"])
@@ -52,10 +56,13 @@ def main() -> None:
             for _ in range(steps):
                 run()
             bare_s.append(time.perf_counter() - t0)
+            if i == 0:
+                fly_s, norec_s, bare_s = [], [], []
     fly, bare = min(fly_s), min(bare_s)
     print(f"flight {fly * 1e3:.1f} ms for {sc.duration_s:g} s ({sc.duration_s / fly:.0f}x real time), "
           f"{min(norec_s) * 1e3:.1f} ms without the recording; "
-          f"bare JSBSim {bare * 1e3:.1f} ms for {steps} steps ({bare / steps * 1e6:.2f} us/step)")
+          f"bare JSBSim {bare * 1e3:.1f} ms for {steps} steps ({bare / steps * 1e6:.2f} us/step); "
+          f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     print(f"fly_over_bare_jsbsim={fly / bare:.3f}")
 
 

@@ -28,7 +28,9 @@ of fuel, or the formation is lost (see ``Formation``).
 
 from __future__ import annotations
 
+import contextlib
 import math
+import signal
 import struct
 import time
 from dataclasses import dataclass
@@ -77,10 +79,12 @@ RECEIVER_READS = ("position/lat-geod-rad", "position/long-gc-rad", "position/h-s
 TANKER_READS = ("position/lat-geod-rad", "position/long-gc-rad", "position/h-sl-ft", "attitude/phi-rad",
                 "attitude/theta-rad", "attitude/psi-rad", "velocities/vt-fps", "velocities/h-dot-fps",
                 "velocities/v-north-fps", "velocities/v-east-fps", "simulation/sim-time-sec")
-"""The JSBSim properties read every frame, in the order of ``flightsim.fly.frame.X_NAMES``."""
+"""The JSBSim properties the frame reads (the receiver's every frame, the tanker's when it has stepped),
+in the order of ``flightsim.fly.frame.X_NAMES``."""
 
 BLOCK_FRAMES = 120
-"""Frames per block (10 s at 60 Hz): the unit of cueing runs and of recording writes."""
+"""Frames per block (2 s at 60 Hz): the unit of cueing runs and of recording writes (one MCAP chunk
+each); small so that the last block, written after the flight ends, is quickly written."""
 KEEP_FRAMES = 2 ** 15
 """Frames the FlightRecord keeps for plots (9 min at 60 Hz); longer flights keep every 2nd, 4th, ... frame."""
 
@@ -100,6 +104,24 @@ _INSIDE = _FE + FORMATION_ERROR.index("in_formation")
 _PC = ROW_SLICES["/pilot/controls"].start + PILOT_CONTROLS.index("pitch_stick")
 _AZ, _QBAR = PILOT_STATION.index("az_fps2"), PILOT_STATION.index("qbar_psf")
 _HELD = OUTPUT_NAMES.index("input_held")
+
+
+_INTERRUPTS = {signal.SIGINT, signal.SIGTERM}
+
+
+@contextlib.contextmanager
+def signals_held():
+    """SIGINT and SIGTERM held back inside the block, delivered at its end: an interrupt lands
+    before or after what the block does (a step of the plant, a block handed on), never inside."""
+    held = None
+    try:
+        held = signal.pthread_sigmask(signal.SIG_BLOCK, _INTERRUPTS)
+        yield
+    finally:
+        if held is None:
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, _INTERRUPTS)
+        else:
+            signal.pthread_sigmask(signal.SIG_SETMASK, held)
 
 
 def _why(status: int, x: np.ndarray, fs: np.ndarray, t_s: float) -> str:
@@ -339,11 +361,15 @@ class Flight:
         self._warm_up()
 
     def _warm_up(self) -> None:
-        """Load the compiled cueing kernels now, on scratch state, so the first frame is on time."""
+        """Load the compiled cueing and frame kernels now, on scratch state, so the first frame is on time."""
         S, PS, Y = (a.copy() for a in (self.S, self.PS, self.Y))
         nc = len(self.configs)
         run_closed_loop_chunk(self.P, self.PP, S, PS, Y, np.zeros((1, len(PILOT_STATION))),
                               np.zeros((nc, 1, N_OUTPUTS)), np.zeros((nc, 1, N_PLANT_OUT)), np.zeros((nc, N_METRICS)), 0)
+        p = self.pilot
+        w, lay, _ = work_buffer([np.zeros(N_X), np.zeros(N_GEO), np.zeros(N_FS), p.g, p.opp, p.ops, p.buf, p.noise,
+                                 np.zeros(1), np.zeros((1, len(PILOT_STATION))), np.zeros((1, N_ROW))])
+        frame(w, lay, 0, 0)
 
     def endurance_s(self) -> float:
         """Seconds the receiver's fuel lasts at its trimmed fuel flow, down to the reserve: an upper
@@ -389,7 +415,8 @@ class Flight:
         refuel = [(tank.set_double_value, tank.get_double_value()) for tank in tanks]
         fm = sc.formation
         geo = np.zeros(N_GEO)
-        geo[[LAT0, LON0, H0, R_M, R_N_COS, OFF_X, OFF_Y, OFF_Z, CAPTURE, LOST, RENDEZVOUS_MAX, SETTLE, THR_TRIM, DT]] = (
+        geo[[LAT0, LON0, H0, R_M, R_N_COS, OFF_X, OFF_Y, OFF_Z, CAPTURE, LOST, RENDEZVOUS_MAX, SETTLE, THR_TRIM,
+             DT]] = (
             lf.lat0_rad, lf.lon0_rad, lf.h0_ft, lf.r_m_ft, lf.r_n_cos_ft, -fm.aft_ft, fm.right_ft,
             fm.below_ft, fm.capture_ft, fm.lost_ft, fm.rendezvous_max_ft, round(sc.settle_s / dt),
             self.rx_trim.throttle_norm, dt)
@@ -420,24 +447,26 @@ class Flight:
             if j <= j0:
                 return
             u = U[j0:j]
-            if mangen is not None:
-                mangen.apply(t_b[j0:j], u)
             oc, fc = (o_c, f_c) if j - j0 == cue_every else (np.empty((nc, j - j0, N_OUTPUTS)),
                                                              np.empty((nc, j - j0, N_PLANT_OUT)))
-            step(P, PP, S, PS, Y, u, oc, fc, M, k0 + j0)
-            O[:, j0:j], F[:, j0:j] = oc, fc
-            cued = j
+            with signals_held():                # an interrupt after the step would have the last flush redo it
+                if mangen is not None:
+                    mangen.apply(t_b[j0:j], u)
+                step(P, PP, S, PS, Y, u, oc, fc, M, k0 + j0)
+                O[:, j0:j], F[:, j0:j] = oc, fc
+                cued = j
 
         def flush(j: int) -> None:
-            """The block's first j frames to the observers."""
+            """The block's first j frames to the observers (each gets it once, however an interrupt falls)."""
             nonlocal k0, cued
-            cue(j)
-            if j:
-                block = Block(k0, t_b[:j], U[:j], rows[:j], O[:, :j], F[:, :j])
-                for sink in sinks:
-                    sink(block)
-            k0 += j
-            cued = 0
+            with signals_held():
+                cue(j)
+                if j:
+                    block = Block(k0, t_b[:j], U[:j], rows[:j], O[:, :j], F[:, :j])
+                    for sink in sinks:
+                        sink(block)
+                k0 += j
+                cued = 0
 
         n_sub, tk_every = self.n_sub, self.tk_every
         every = max(1, int(round(1.0 / dt)))

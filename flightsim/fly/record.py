@@ -42,7 +42,7 @@ from cueing.layout import N_OUTPUTS
 from cueing.plant import N_OUT as N_PLANT_OUT
 from flightsim.configio import to_toml
 from flightsim.errors import FlightsimError
-from flightsim.fly.loop import N_ROW, PILOT_STATION, Block, _TOPIC_FIELDS
+from flightsim.fly.loop import N_ROW, PILOT_STATION, Block, _TOPIC_FIELDS, signals_held
 from flightsim.fly.scenario import Scenario, scenario_mapping
 from maneuvers.io import FrameWriter
 
@@ -59,7 +59,6 @@ def _metadata(sc: Scenario, cfg: CueingConfig) -> dict:
 _HEAD = struct.Struct("<4q")
 """A message to the writer: kind, first frame, frames, payload bytes; then the payload."""
 BLOCK, COMMIT, DISCARD = range(3)
-_SIGNALS = {signal.SIGINT, signal.SIGTERM}
 
 
 class Recorder:
@@ -72,7 +71,7 @@ class Recorder:
     while the flight flies on (the JSON formatting holds the GIL, so a thread would
     take its time from the flight's). A block goes to it as its raw float64 arrays
     down a pipe (no pickling, no feeder thread), written whole with SIGINT and SIGTERM
-    held back so an interrupt never leaves half a block in it; the pipe holds at most
+    held back (``signals_held``) so an interrupt never leaves half a block in it; the pipe holds at most
     ``PIPE_BYTES`` (then the flight waits for the writer). The writer ignores SIGINT and
     SIGTERM (the flight ends it: the terminal's Ctrl-C reaches both) and, should the
     flight's process die, removes its temporaries and exits."""
@@ -126,20 +125,17 @@ class Recorder:
             self._fd = -1
 
     def _send(self, kind: int, k0: int, m: int, payload: list) -> None:
-        """One message to the writer, written whole: SIGINT and SIGTERM wait until it is in the pipe
-        (and the frames counted), so an interrupt lands before or after it, never inside."""
+        """One message to the writer, written whole (an interrupt lands before or after it, never inside)."""
         try:
-            signal.pthread_sigmask(signal.SIG_BLOCK, _SIGNALS)
-            data = memoryview(b"".join([_HEAD.pack(kind, k0, m, sum(memoryview(p).nbytes for p in payload)),
-                                        *payload]))
-            while data:
-                data = data[os.write(self._fd, data):]
-            self.n += m
+            with signals_held():
+                data = memoryview(b"".join([_HEAD.pack(kind, k0, m, sum(memoryview(p).nbytes for p in payload)),
+                                            *payload]))
+                while data:
+                    data = data[os.write(self._fd, data):]
+                self.n += m
         except BrokenPipeError:
             self._reply()                   # the writer's error
             raise FlightsimError(f"recording {self.paths[0]}: the writer process ended") from None
-        finally:
-            signal.pthread_sigmask(signal.SIG_UNBLOCK, _SIGNALS)
 
     def __call__(self, block: Block) -> None:
         """Send a block (its arrays' bytes: the flight reuses them) to the writer."""

@@ -58,34 +58,40 @@ class Tanker:
         self.elev_trim = f["fcs/elevator-cmd-norm"]
         self.thr_trim = trim.throttle_norm
         self.n_engines = f.n_engines
-        self._vi = 0.0
-        node = f.node
-        self._h = node("position/h-sl-ft").get_double_value
-        self._hdot = node("velocities/h-dot-fps").get_double_value
-        self._theta = node("attitude/theta-deg").get_double_value
-        self._q = node("velocities/q-rad_sec").get_double_value
-        self._phi = node("attitude/phi-deg").get_double_value
-        self._p = node("velocities/p-rad_sec").get_double_value
-        self._psi = node("attitude/psi-rad").get_double_value
-        self._vt = node("velocities/vt-fps").get_double_value
-        self._elev = node("fcs/elevator-cmd-norm").set_double_value
-        self._ail = node("fcs/aileron-cmd-norm").set_double_value
-        self._thr = [node(f"fcs/throttle-cmd-norm[{i}]").set_double_value for i in range(self.n_engines)]
-        self._run = f.exec.run
         self.dt_s = f.dt_s
+        self.step = self._autopilot()
 
-    def step(self) -> None:
-        """The autopilot's commands for this frame, then one JSBSim step."""
-        th_cmd = self.theta_trim_deg + max(-THETA_AUTH_DEG, min(THETA_AUTH_DEG,
-                                             self.K_H * (self.h_ref_ft - self._h()) - self.K_HD * self._hdot()))
-        self._elev(max(-1.0, min(1.0, self.elev_trim - self.K_TH * (th_cmd - self._theta()) + self.K_Q * self._q())))
-        dpsi = math.remainder(self.psi_ref_rad - self._psi(), 2.0 * math.pi) / D2R
-        phi_cmd = max(-PHI_AUTH_DEG, min(PHI_AUTH_DEG, self.K_PSI * dpsi))
-        self._ail(max(-1.0, min(1.0, self.K_PHI * (phi_cmd - self._phi()) - self.K_P * self._p())))
-        dv = self.v_ref_fps - self._vt()
-        self._vi += dv * self.dt_s
-        thr = max(0.0, min(1.0, self.thr_trim + self.K_V * dv + self.K_VI * self._vi))
-        for set_thr in self._thr:
-            set_thr(thr)
-        if not self._run():
-            raise FlightsimError(f"tanker: JSBSim stopped at t={self.fdm.t_s:.3f} s")
+    def _autopilot(self):
+        """``step()``: the autopilot's commands for this frame, then one JSBSim step (its gains,
+        nodes and integrator held as locals: it runs every tanker frame)."""
+        node = self.fdm.node
+        h, hdot, theta, q, phi, p, psi, vt = (node(n).get_double_value for n in (
+            "position/h-sl-ft", "velocities/h-dot-fps", "attitude/theta-deg", "velocities/q-rad_sec",
+            "attitude/phi-deg", "velocities/p-rad_sec", "attitude/psi-rad", "velocities/vt-fps"))
+        elev = node("fcs/elevator-cmd-norm").set_double_value
+        ail = node("fcs/aileron-cmd-norm").set_double_value
+        thr_set = [node(f"fcs/throttle-cmd-norm[{i}]").set_double_value for i in range(self.n_engines)]
+        run, fdm = self.fdm.exec.run, self.fdm
+        h_ref, v_ref, psi_ref, dt = self.h_ref_ft, self.v_ref_fps, self.psi_ref_rad, self.dt_s
+        theta_trim, elev_trim, thr_trim = self.theta_trim_deg, self.elev_trim, self.thr_trim
+        k_h, k_hd, k_th, k_q, k_psi, k_phi, k_p, k_v, k_vi = (self.K_H, self.K_HD, self.K_TH, self.K_Q, self.K_PSI,
+                                                            self.K_PHI, self.K_P, self.K_V, self.K_VI)
+        vi = 0.0
+        two_pi = 2.0 * math.pi
+
+        def step() -> None:
+            nonlocal vi
+            th_cmd = theta_trim + max(-THETA_AUTH_DEG, min(THETA_AUTH_DEG, k_h * (h_ref - h()) - k_hd * hdot()))
+            elev(max(-1.0, min(1.0, elev_trim - k_th * (th_cmd - theta()) + k_q * q())))
+            dpsi = math.remainder(psi_ref - psi(), two_pi) / D2R
+            phi_cmd = max(-PHI_AUTH_DEG, min(PHI_AUTH_DEG, k_psi * dpsi))
+            ail(max(-1.0, min(1.0, k_phi * (phi_cmd - phi()) - k_p * p())))
+            dv = v_ref - vt()
+            vi += dv * dt
+            thr = max(0.0, min(1.0, thr_trim + k_v * dv + k_vi * vi))
+            for set_thr in thr_set:
+                set_thr(thr)
+            if not run():
+                raise FlightsimError(f"tanker: JSBSim stopped at t={fdm.t_s:.3f} s")
+
+        return step

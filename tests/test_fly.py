@@ -146,6 +146,30 @@ def test_interrupted_flight_leaves_a_readable_recording_and_no_litter(tmp_path, 
     assert sorted(os.listdir(tmp_path)) == ["i.mcap"]
 
 
+def test_an_interrupt_while_a_block_is_handed_on_records_every_frame_once(tmp_path):
+    # SIGINT arrives after the recorder got block 2 and before the flight counts it handed on:
+    # held until the hand-off ends, so the last flush does not send that block again
+    from flightsim.fly.record import Recorder
+
+    sc = load_scenario("fc1", {"duration_s": 8.0})
+    flight = Flight(sc, [load_config("final")])
+    recorder = Recorder(sc, flight.configs, [tmp_path / "i.mcap"])
+
+    sent = []
+
+    def ctrl_c(block):
+        if block.k0 == 240 and not sent:
+            sent.append(1)
+            signal.raise_signal(signal.SIGINT)
+
+    rec = flight.run([recorder, ctrl_c])
+    (path,) = recorder.close(rec.stopped)
+    assert isinstance(rec.interrupt, KeyboardInterrupt) and rec.stopped.startswith("interrupted at t = ")
+    hist = read_history(path)
+    assert hist.n_frames == rec.n == 360
+    assert np.array_equal(hist["t_s"], np.arange(360) * flight.dt_s)
+
+
 def test_realtime_paces_the_loop_to_the_wall_clock(tmp_path):
     res = subprocess.run(CLI + ["fly", "fc1", "--duration", "4", "--realtime", "--json", "--no-plot",
                                 "--out", str(tmp_path / "r.mcap")], capture_output=True, text=True, timeout=300)

@@ -571,6 +571,10 @@ class FrameWriter:
         self.n_frames += t.shape[0]
         self._last_t = float(t[-1])
 
+    def flush(self) -> None:
+        """Hand what is written so far to the OS (before forking a process that goes on writing)."""
+        self._file.file.flush()
+
     def commit(self, metadata: Mapping[str, Mapping[str, str]] | None = None) -> Path:
         """Finish the file and move it into place; ``metadata`` (MCAP only): records known only at the end."""
         try:

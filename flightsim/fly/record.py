@@ -67,14 +67,15 @@ class Recorder:
     the target, moved into place by ``close``); a flight of fewer than two frames
     (no frame time) leaves none.
 
-    The files are written by a writer process forked at the start, block by block
-    while the flight flies on (the JSON formatting holds the GIL, so a thread would
-    take its time from the flight's). A block goes to it as its raw float64 arrays
-    down a pipe (no pickling, no feeder thread), written whole with SIGINT and SIGTERM
-    held back (``signals_held``) so an interrupt never leaves half a block in it; the pipe holds at most
-    ``PIPE_BYTES`` (then the flight waits for the writer). The writer ignores SIGINT and
-    SIGTERM (the flight ends it: the terminal's Ctrl-C reaches both) and, should the
-    flight's process die, removes its temporaries and exits."""
+    The files are opened here (so a bad path fails before the flight) and written by
+    a writer process forked with them, block by block while the flight flies on (the
+    JSON formatting holds the GIL, so a thread would take its time from the flight's).
+    A block goes to it as its raw float64 arrays down a pipe (no pickling, no feeder
+    thread), written whole with SIGINT and SIGTERM held back (``signals_held``) so an
+    interrupt never leaves half a block in it; the pipe holds at most ``PIPE_BYTES``
+    (then the flight waits for the writer). The writer ignores SIGINT and SIGTERM (the
+    flight ends it: the terminal's Ctrl-C reaches both) and, should the flight's
+    process die, removes its temporaries and exits."""
 
     PIPE_BYTES = 1 << 20
 
@@ -84,6 +85,20 @@ class Recorder:
         self.paths = paths
         self.n = 0
         self._fd = -1
+        # the files are opened here (a bad path fails before the flight), then the writer takes them over;
+        # this process keeps its copies only until the writer has them and never writes to them again
+        names = ["t_s"]
+        for topic in FRAME_TOPICS:
+            names += _frame_fields(topic)
+        writers: list[FrameWriter] = []
+        try:
+            for cfg, p in zip(configs, paths):
+                writers.append(FrameWriter(p, names, _metadata(sc, cfg), {t: _TOPIC_FIELDS[t] for t in EXTRA_TOPICS}))
+                writers[-1].flush()
+        except Exception as exc:
+            for wr in writers:
+                wr.discard()
+            raise FlightsimError(str(exc) or type(exc).__name__) from None
         ctx = multiprocessing.get_context("fork")
         r, w = os.pipe()
         try:
@@ -91,18 +106,18 @@ class Recorder:
         except OSError:
             pass                            # the system's limit is lower: the default size works too
         self._replies = ctx.Queue()
-        self._proc = ctx.Process(target=_writer, args=(sc, configs, paths, r, w, self._replies),
+        self._proc = ctx.Process(target=_writer, args=(len(configs), writers, r, w, self._replies),
                                  name="flightsim-recorder", daemon=True)
         try:
             self._proc.start()
+        except BaseException:
+            os.close(w)
+            for wr in writers:
+                wr.discard()
+            raise
         finally:
             os.close(r)
         self._fd = w
-        try:
-            self._reply()                   # the files are open (or the error why not)
-        except BaseException:
-            self._close_pipe()
-            raise
 
     def _reply(self):
         while True:
@@ -177,21 +192,13 @@ def _read(fd: int, n: int, parent: int) -> bytes:
     return b"".join(parts)
 
 
-def _writer(sc: Scenario, configs: list[CueingConfig], paths: list[Path], fd: int, flight_fd: int, replies) -> None:
-    """The writer process: open the files, write each block, commit or discard on request."""
+def _writer(nc: int, writers: list[FrameWriter], fd: int, flight_fd: int, replies) -> None:
+    """The writer process: write each block to the files opened for it, commit or discard on request."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     os.close(flight_fd)
     parent = os.getppid()
-    nc = len(configs)
-    writers: list[FrameWriter] = []
     try:
-        names = ["t_s"]
-        for topic in FRAME_TOPICS:
-            names += _frame_fields(topic)
-        for cfg, p in zip(configs, paths):
-            writers.append(FrameWriter(p, names, _metadata(sc, cfg), {t: _TOPIC_FIELDS[t] for t in EXTRA_TOPICS}))
-        replies.put(("ready", None))
         while True:
             kind, k0, m, size = _HEAD.unpack(_read(fd, _HEAD.size, parent))
             payload = _read(fd, size, parent)

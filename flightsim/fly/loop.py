@@ -28,7 +28,10 @@ of fuel, or the formation is lost (see ``Formation``).
 
 from __future__ import annotations
 
+import contextlib
 import math
+import signal
+import struct
 import time
 from dataclasses import dataclass
 
@@ -42,10 +45,10 @@ from cueing.plant import N_OUT as N_PLANT_OUT
 from cueing.plant import build_plant
 from flightsim.errors import FlightsimError
 from flightsim.fdm import FDM, KTS_TO_FPS
-from flightsim.fly.frame import (CAPTURE, DEPARTED, ERR, FUEL_RESERVE_LBS, GROUND, H0, INSIDE, LAT0,
+from flightsim.fly.frame import (CAPTURE, DEPARTED, DT, ERR, FUEL_RESERVE_LBS, GROUND, H0, INSIDE, LAT0,
                                  LON0, LOST, LOST_FORMATION, N_FS, N_GEO, N_X, NO_FUEL, NO_RENDEZVOUS, NOT_FINITE, OFF_X,
                                  OFF_Y, OFF_Z, PHI, R_M, R_N_COS, RENDEZVOUS_MAX, SETTLE, STICK_P, STICK_R, THR,
-                                 THR_TRIM, X_NAMES, frame_step)
+                                 THR_TRIM, W_FS, W_X, X_NAMES, frame, work_buffer)
 from flightsim.fly.geometry import LocalFrame
 from flightsim.fly.guidance import FormationPilot
 from flightsim.fly.scenario import Scenario, frames
@@ -76,10 +79,12 @@ RECEIVER_READS = ("position/lat-geod-rad", "position/long-gc-rad", "position/h-s
 TANKER_READS = ("position/lat-geod-rad", "position/long-gc-rad", "position/h-sl-ft", "attitude/phi-rad",
                 "attitude/theta-rad", "attitude/psi-rad", "velocities/vt-fps", "velocities/h-dot-fps",
                 "velocities/v-north-fps", "velocities/v-east-fps", "simulation/sim-time-sec")
-"""The JSBSim properties read every frame, in the order of ``flightsim.fly.frame.X_NAMES``."""
+"""The JSBSim properties the frame reads (the receiver's every frame, the tanker's when it has stepped),
+in the order of ``flightsim.fly.frame.X_NAMES``."""
 
-BLOCK_FRAMES = 600
-"""Frames per block (10 s at 60 Hz): the unit of cueing runs and of recording writes."""
+BLOCK_FRAMES = 120
+"""Frames per block (2 s at 60 Hz): the unit of cueing runs and of recording writes (one MCAP chunk
+each); small so that the last block, written after the flight ends, is quickly written."""
 KEEP_FRAMES = 2 ** 15
 """Frames the FlightRecord keeps for plots (9 min at 60 Hz); longer flights keep every 2nd, 4th, ... frame."""
 
@@ -95,7 +100,28 @@ N_ROW = _at
 TOPICS = ("/aircraft/pilot_station", "/aircraft/state", "/tanker/state", "/formation/error", "/pilot/controls",
           "/cueing/command", "/cueing/internal", "/plant/feedback", "/plant/truth")
 _FE = ROW_SLICES["/formation/error"].start
-_PC = ROW_SLICES["/pilot/controls"].start
+_INSIDE = _FE + FORMATION_ERROR.index("in_formation")
+_PC = ROW_SLICES["/pilot/controls"].start + PILOT_CONTROLS.index("pitch_stick")
+_AZ, _QBAR = PILOT_STATION.index("az_fps2"), PILOT_STATION.index("qbar_psf")
+_HELD = OUTPUT_NAMES.index("input_held")
+
+
+_INTERRUPTS = {signal.SIGINT, signal.SIGTERM}
+
+
+@contextlib.contextmanager
+def signals_held():
+    """SIGINT and SIGTERM held back inside the block, delivered at its end: an interrupt lands
+    before or after what the block does (a step of the plant, a block handed on), never inside."""
+    held = None
+    try:
+        held = signal.pthread_sigmask(signal.SIG_BLOCK, _INTERRUPTS)
+        yield
+    finally:
+        if held is None:
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, _INTERRUPTS)
+        else:
+            signal.pthread_sigmask(signal.SIG_SETMASK, held)
 
 
 def _why(status: int, x: np.ndarray, fs: np.ndarray, t_s: float) -> str:
@@ -187,31 +213,40 @@ class FlightRecord:
         self.az_min, self.az_max = math.inf, -math.inf
         self.window_frames = max(1, int(round(window_s / dt_s)))
         self.tail_names = ("t_s", "dx_ft", "dy_ft", "dz_ft", "in_formation", "az_fps2", "pitch_stick", "qbar_psf")
-        self.tail = np.empty((0, len(self.tail_names)))     # the last window's frames
+        self._tail = np.empty((self.window_frames, len(self.tail_names)))   # the last window's frames, a ring
 
     def add(self, b: Block) -> None:
         m = len(b.t_s)
         self.n = b.k0 + m
-        held = b.cueing[:, :, OUTPUT_NAMES.index("input_held")]
-        self.held_frames += (held > 0.5).sum(axis=1)
-        inside = np.flatnonzero(b.rows[:, _FE + FORMATION_ERROR.index("in_formation")] > 0.5)
-        if self.capture_s is None and inside.size:
-            self.capture_s = float(b.t_s[inside[0]])
-        az = b.station[:, PILOT_STATION.index("az_fps2")]
+        self.held_frames += np.count_nonzero(b.cueing[:, :, _HELD] > 0.5, axis=1)
+        if self.capture_s is None:
+            inside = np.flatnonzero(b.rows[:, _INSIDE] > 0.5)
+            if inside.size:
+                self.capture_s = float(b.t_s[inside[0]])
+        az = b.station[:, _AZ]
         if b.k0 == 0:
             self.az_ref = float(az[0])
         d = az - self.az_ref
         self.az_sums += (m, d.sum(), (d * d).sum())
         self.az_min, self.az_max = min(self.az_min, float(az.min())), max(self.az_max, float(az.max()))
-        fe = b.rows[:, _FE:_FE + 4]
-        new = np.column_stack([b.t_s, fe, az, b.rows[:, _PC + PILOT_CONTROLS.index("pitch_stick")],
-                               b.station[:, PILOT_STATION.index("qbar_psf")]])
-        self.tail = np.concatenate([self.tail, new])[-self.window_frames:]
+        # the window's ring: frame k in row k % window_frames
+        W = self.window_frames
+        k = max(b.k0, self.n - W)
+        while k < self.n:                               # at most two runs: up to the ring's end, from its start
+            k1 = min(self.n, k - k % W + W)
+            i0, i1 = k - b.k0, k1 - b.k0
+            r = self._tail[k % W:k % W + i1 - i0]
+            r[:, 0] = b.t_s[i0:i1]
+            r[:, 1:5] = b.rows[i0:i1, _FE:_FE + 4]
+            r[:, 5] = az[i0:i1]
+            r[:, 6] = b.rows[i0:i1, _PC]
+            r[:, 7] = b.station[i0:i1, _QBAR]
+            k = k1
         # the kept frames: every stride-th, halved when full
-        ks = np.arange(b.k0, b.k0 + m)
         while True:
-            sel = np.flatnonzero(ks % self.stride == 0)
-            if self._kept + len(sel) <= KEEP_FRAMES:
+            first = -b.k0 % self.stride                 # the block's first frame on the stride
+            n_sel = len(range(first, m, self.stride))
+            if self._kept + n_sel <= KEEP_FRAMES:
                 break
             half = (self._kept + 1) // 2
             for a in (self._t, self._station, self._rows):
@@ -220,7 +255,7 @@ class FlightRecord:
                 a[:, :half] = a[:, :self._kept:2]
             self._kept = half
             self.stride *= 2
-        j0, j1 = self._kept, self._kept + len(sel)
+        j0, j1, sel = self._kept, self._kept + n_sel, slice(first, m, self.stride)
         self._t[j0:j1] = b.t_s[sel]
         self._station[j0:j1] = b.station[sel]
         self._rows[j0:j1] = b.rows[sel]
@@ -236,7 +271,9 @@ class FlightRecord:
 
     def window(self) -> dict[str, np.ndarray]:
         """Every frame of the last ``window_s`` (or less if fewer were flown): formation error, a_z, stick, q-bar."""
-        return {c: self.tail[:, i] for i, c in enumerate(self.tail_names)}
+        W, at = self.window_frames, self.n % self.window_frames
+        tail = self._tail[:self.n] if self.n < W else np.concatenate([self._tail[at:], self._tail[:at]])
+        return {c: tail[:, i] for i, c in enumerate(self.tail_names)}
 
 
 class _Mangen:
@@ -324,11 +361,15 @@ class Flight:
         self._warm_up()
 
     def _warm_up(self) -> None:
-        """Load the compiled cueing kernels now, on scratch state, so the first frame is on time."""
+        """Load the compiled cueing and frame kernels now, on scratch state, so the first frame is on time."""
         S, PS, Y = (a.copy() for a in (self.S, self.PS, self.Y))
         nc = len(self.configs)
         run_closed_loop_chunk(self.P, self.PP, S, PS, Y, np.zeros((1, len(PILOT_STATION))),
                               np.zeros((nc, 1, N_OUTPUTS)), np.zeros((nc, 1, N_PLANT_OUT)), np.zeros((nc, N_METRICS)), 0)
+        p = self.pilot
+        w, lay, _ = work_buffer([np.zeros(N_X), np.zeros(N_GEO), np.zeros(N_FS), p.g, p.opp, p.ops, p.buf, p.noise,
+                                 np.zeros(1), np.zeros((1, len(PILOT_STATION))), np.zeros((1, N_ROW))])
+        frame(w, lay, 0, 0)
 
     def endurance_s(self) -> float:
         """Seconds the receiver's fuel lasts at its trimmed fuel flow, down to the reserve: an upper
@@ -358,13 +399,13 @@ class Flight:
         sc, n, nc, dt = self.sc, self.n, len(self.configs), self.dt_s
         rec = FlightRecord(self.configs, dt, 60.0, np.zeros((nc, N_METRICS)))
         sinks = (*observers, rec.add)
-        rx, tk, pilot, frame = self.rx, self.tk, self.pilot, self.frame
-        get = [rx.node(p).get_double_value for p in RECEIVER_READS] + [tk.fdm.node(p).get_double_value
-                                                                          for p in TANKER_READS]
+        rx, tk, pilot, lf = self.rx, self.tk, self.pilot, self.frame
+        rx_get = [rx.node(p).get_double_value for p in RECEIVER_READS]
+        tk_get = [tk.fdm.node(p).get_double_value for p in TANKER_READS]
         # the receiver's reads, then the tanker's, in the layout of flightsim.fly.frame.X_NAMES
         (g_lat, g_lon, g_h, g_phi, g_th, g_psi, g_alpha, g_beta, g_vt, g_vc, g_mach, g_nz, g_hdot, g_q, g_r, g_vn, g_ve,
-         g_hagl, g_fuel, g_ax, g_ay, g_az, g_p, g_qbar, r_time,
-         t_lat, t_lon, t_h, t_phi, t_th, t_psi, t_vt, t_hdot, t_vn, t_ve, t_time) = get
+         g_hagl, g_fuel, g_ax, g_ay, g_az, g_p, g_qbar, r_time) = rx_get
+        t_lat, t_lon, t_h, t_phi, t_th, t_psi, t_vt, t_hdot, t_vn, t_ve, t_time = tk_get
         node = rx.node
         s_elev = node("fcs/elevator-cmd-norm").set_double_value
         s_ail = node("fcs/aileron-cmd-norm").set_double_value
@@ -374,18 +415,25 @@ class Flight:
         refuel = [(tank.set_double_value, tank.get_double_value()) for tank in tanks]
         fm = sc.formation
         geo = np.zeros(N_GEO)
-        geo[[LAT0, LON0, H0, R_M, R_N_COS, OFF_X, OFF_Y, OFF_Z, CAPTURE, LOST, RENDEZVOUS_MAX, SETTLE, THR_TRIM]] = (
-            frame.lat0_rad, frame.lon0_rad, frame.h0_ft, frame.r_m_ft, frame.r_n_cos_ft, -fm.aft_ft, fm.right_ft,
+        geo[[LAT0, LON0, H0, R_M, R_N_COS, OFF_X, OFF_Y, OFF_Z, CAPTURE, LOST, RENDEZVOUS_MAX, SETTLE, THR_TRIM,
+             DT]] = (
+            lf.lat0_rad, lf.lon0_rad, lf.h0_ft, lf.r_m_ft, lf.r_n_cos_ft, -fm.aft_ft, fm.right_ft,
             fm.below_ft, fm.capture_ft, fm.lost_ft, fm.rendezvous_max_ft, round(sc.settle_s / dt),
-            self.rx_trim.throttle_norm)
-        x, fs = np.zeros(N_X), np.zeros(N_FS)
-        g, opp, ops, buf, noise = pilot.g, pilot.opp, pilot.ops, pilot.buf, pilot.noise
-        # the block: preallocated rows the frames fill; the cueing core runs every cue_every frames
+            self.rx_trim.throttle_norm, dt)
+        # the block: preallocated rows the frames fill; the cueing core runs every cue_every frames.
+        # Everything the frame kernel touches lives in one flat buffer w (the pilot's state too).
         B = BLOCK_FRAMES
+        w, lay, (x, geo, fs, pilot.g, pilot.opp, pilot.ops, pilot.buf, pilot.noise, t_b, U, rows) = work_buffer(
+            [np.zeros(N_X), geo, np.zeros(N_FS), pilot.g, pilot.opp, pilot.ops, pilot.buf, pilot.noise, np.zeros(B),
+             np.zeros((B, len(PILOT_STATION))), np.zeros((B, N_ROW))])
+        wv = memoryview(w)                      # the controls read back as floats
+        i_sp, i_sr, i_thr, i_inside = (int(lay[W_FS, 0]) + i for i in (STICK_P, STICK_R, THR, INSIDE))
+        pack_rx = struct.Struct(f"{len(RECEIVER_READS)}d").pack_into
+        pack_tk = struct.Struct(f"{len(TANKER_READS)}d").pack_into
+        at_rx, at_tk = 8 * int(lay[W_X, 0]), 8 * (int(lay[W_X, 0]) + len(RECEIVER_READS))
         cue_every = 1 if realtime or telemetry is not None or plant_step is not None else B
         step = run_closed_loop_chunk if plant_step is None else plant_step
         tel_every = telemetry.every if telemetry is not None else 0
-        t_b, U, rows = np.empty(B), np.empty((B, len(PILOT_STATION))), np.empty((B, N_ROW))
         O, F = np.empty((nc, B, N_OUTPUTS)), np.empty((nc, B, N_PLANT_OUT))
         o_c, f_c = np.empty((nc, cue_every, N_OUTPUTS)), np.empty((nc, cue_every, N_PLANT_OUT))
         P, PP, S, PS, Y, M = self.P, self.PP, self.S, self.PS, self.Y, rec.metrics
@@ -399,28 +447,31 @@ class Flight:
             if j <= j0:
                 return
             u = U[j0:j]
-            if mangen is not None:
-                mangen.apply(t_b[j0:j], u)
             oc, fc = (o_c, f_c) if j - j0 == cue_every else (np.empty((nc, j - j0, N_OUTPUTS)),
                                                              np.empty((nc, j - j0, N_PLANT_OUT)))
-            step(P, PP, S, PS, Y, u, oc, fc, M, k0 + j0)
-            O[:, j0:j], F[:, j0:j] = oc, fc
-            cued = j
+            with signals_held():                # an interrupt after the step would have the last flush redo it
+                if mangen is not None:
+                    mangen.apply(t_b[j0:j], u)
+                step(P, PP, S, PS, Y, u, oc, fc, M, k0 + j0)
+                O[:, j0:j], F[:, j0:j] = oc, fc
+                cued = j
 
         def flush(j: int) -> None:
-            """The block's first j frames to the observers."""
+            """The block's first j frames to the observers (each gets it once, however an interrupt falls)."""
             nonlocal k0, cued
-            cue(j)
-            if j:
-                block = Block(k0, t_b[:j], U[:j], rows[:j], O[:, :j], F[:, :j])
-                for sink in sinks:
-                    sink(block)
-            k0 += j
-            cued = 0
+            with signals_held():
+                cue(j)
+                if j:
+                    block = Block(k0, t_b[:j], U[:j], rows[:j], O[:, :j], F[:, :j])
+                    for sink in sinks:
+                        sink(block)
+                k0 += j
+                cued = 0
 
         n_sub, tk_every = self.n_sub, self.tk_every
         every = max(1, int(round(1.0 / dt)))
         sub = 0
+        pack_tk(w, at_tk, *(get() for get in tk_get))
         t_wall0 = time.perf_counter()
         late_sq = 0.0
         stopped = ""
@@ -440,21 +491,19 @@ class Flight:
                         # an overrun: count it and re-anchor the schedule (a simulator drops the deficit)
                         rec.overruns += 1
                         t_wall0 += late
-                # --- both aircraft at t_k; the frame's checks, pilot and row
-                x[:] = (g_lat(), g_lon(), g_h(), g_phi(), g_th(), g_psi(), g_alpha(), g_beta(), g_vt(), g_vc(),
-                        g_mach(), g_nz(), g_hdot(), g_q(), g_r(), g_vn(), g_ve(), g_hagl(), g_fuel(),
-                        g_ax(), g_ay(), g_az(), g_p(), g_qbar(), r_time(),
-                        t_lat(), t_lon(), t_h(), t_phi(), t_th(), t_psi(), t_vt(), t_hdot(), t_vn(), t_ve(), t_time())
-                status = frame_step(x, geo, g, opp, ops, buf, noise, fs, k, U, rows, j)
+                # --- both aircraft at t_k (the tanker's as of its last step); the frame's checks, pilot and row
+                pack_rx(w, at_rx, g_lat(), g_lon(), g_h(), g_phi(), g_th(), g_psi(), g_alpha(), g_beta(), g_vt(),
+                        g_vc(), g_mach(), g_nz(), g_hdot(), g_q(), g_r(), g_vn(), g_ve(), g_hagl(), g_fuel(),
+                        g_ax(), g_ay(), g_az(), g_p(), g_qbar(), r_time())
+                status = frame(w, lay, k, j)
                 if status:
                     stopped = _why(status, x, fs, k * dt)
                     break
-                s_elev(fs[STICK_P])
-                s_ail(fs[STICK_R])
-                thr = fs[THR]
+                s_elev(wv[i_sp])
+                s_ail(wv[i_sr])
+                thr = wv[i_thr]
                 for s in s_thr:
                     s(thr)
-                t_b[j] = k * dt
                 # --- cueing core and plant, every cue_every frames; the block to the observers when full
                 if j + 1 - cued == cue_every:
                     cue(j + 1)
@@ -469,8 +518,10 @@ class Flight:
                     sub += 1
                     if sub % tk_every == 0:
                         tk_step()
+                        pack_tk(w, at_tk, t_lat(), t_lon(), t_h(), t_phi(), t_th(), t_psi(), t_vt(), t_hdot(), t_vn(),
+                                t_ve(), t_time())
                 if k % every == 0:
-                    if fs[INSIDE]:
+                    if wv[i_inside]:
                         for set_lbs, lbs in refuel:     # the boom gives back what the engines burnt
                             set_lbs(lbs)
                     if progress is not None:

@@ -262,3 +262,73 @@ def step_batch(P, S, U_rows, out):
 def reset_batch(P, S, U_rows):
     """Reset every row with its first frame's inputs U (N, 9)."""
     _step_rows(P, S, U_rows, np.zeros((P.shape[0], 0)), True, _workspace())
+
+
+# ---------------------------------------------------------------- recording chosen columns
+
+
+def record_offsets(core_names, plant_names) -> tuple[np.ndarray, np.ndarray]:
+    """Block-workspace offsets (lane 0) of core outputs ``core_names`` (``OUTPUT_NAMES``)
+    and plant outputs ``plant_names`` (the plant's ``N_OUT``, in its order by index), for
+    :func:`run_closed_loop_recording`."""
+    from cueing.layout import OUTPUT_NAMES
+
+    core = [O[0] + OUTPUT_NAMES.index(name) * LANES for name in core_names]
+    plant = [WY + c * LANES for c in plant_names]
+    return np.array(core, dtype=np.int64), np.array(plant, dtype=np.int64)
+
+
+@nb.njit(**KERNEL)
+def _closed_loop_record_block(P_rows, PP, S_rows, PS, Y, inputs, out_at, out, fb_at, fb, i0, n):
+    """``_closed_loop_block`` of a whole history (k0 = 0) recording only the workspace slots
+    ``out_at`` (after each frame: core outputs) into ``out[j, i0 + i, k]`` and ``fb_at``
+    (before it: the sensors the frame reads) into ``fb[j, i0 + i, k]``; the fidelity sums
+    stay in the workspace, and the final states in it (not stored back)."""
+    w = new_block()
+    core_load(w, P_rows, S_rows, i0, n)
+    for i in range(n):
+        plant_output(PP[i0 + i] if PP.shape[0] > 1 else PP[0], PS[i0 + i], 0, Y[i0 + i])
+    nmax, noisy = plant_block_load(w, PP, PS, i0, n)
+    _plant_outputs_load(w, Y, i0, n)
+    for kk in range(inputs.shape[0]):
+        for j in range(fb_at.shape[0]):
+            a = fb_at[j]
+            for i in range(n):
+                fb[j, i0 + i, kk] = w[a + i]
+        _loop_frame(w, n, inputs[kk], kk, nmax, noisy)
+        for j in range(out_at.shape[0]):
+            a = out_at[j]
+            for i in range(n):
+                out[j, i0 + i, kk] = w[a + i]
+
+
+@nb.njit(parallel=True, **KERNEL)
+def _closed_loop_record_par(P_rows, PP, S_rows, PS, Y, inputs, out_at, out, fb_at, fb):
+    n = P_rows.shape[0]
+    for b in nb.prange((n + LANES - 1) // LANES):
+        _closed_loop_record_block(P_rows, PP, S_rows, PS, Y, inputs, out_at, out, fb_at, fb, b * LANES,
+                                  min(LANES, n - b * LANES))
+
+
+@nb.njit(**KERNEL)
+def _closed_loop_record_ser(P_rows, PP, S_rows, PS, Y, inputs, out_at, out, fb_at, fb):
+    n = P_rows.shape[0]
+    for b in range((n + LANES - 1) // LANES):
+        _closed_loop_record_block(P_rows, PP, S_rows, PS, Y, inputs, out_at, out, fb_at, fb, b * LANES,
+                                  min(LANES, n - b * LANES))
+
+
+def run_closed_loop_recording(P, PP, PS0, inputs, out_at, out, fb_at, fb, parallel=None):
+    """:func:`run_closed_loop` of a whole history recording chosen columns only, time-contiguous:
+    ``out`` (len(out_at), N, T) the core outputs at workspace offsets ``out_at``, ``fb``
+    (len(fb_at), N, T) the plant outputs at ``fb_at`` (:func:`record_offsets`), each
+    bit-identical to that column of run_closed_loop's ``out``/``fb``: only the columns asked
+    for are written, each configuration's column contiguous in time (what ``flightsim.metrics`` reads).
+    ``parallel``: None decides by size (as the other drivers), False runs on this thread alone."""
+    n, t = P.shape[0], inputs.shape[0]
+    if out.shape != (out_at.shape[0], n, t) or fb.shape != (fb_at.shape[0], n, t):
+        raise ValueError("run_closed_loop_recording: out/fb must be (columns, configurations, frames)")
+    S, PS, Y = closed_loop_state(n, PS0)
+    par = _parallel(n, t) if parallel is None else parallel
+    drive = _closed_loop_record_par if par else _closed_loop_record_ser
+    drive(P, PP, S, PS, Y, inputs, out_at, out, fb_at, fb)

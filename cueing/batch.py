@@ -278,28 +278,53 @@ def record_offsets(core_names, plant_names) -> tuple[np.ndarray, np.ndarray]:
     return np.array(core, dtype=np.int64), np.array(plant, dtype=np.int64)
 
 
+RECORD_FRAMES = 8
+"""Frames a recording block stages per configuration and column before writing them as one run
+(8 float64: one cache line): writing one value per configuration per frame straight into
+time-contiguous rows cost about as much as the frame itself (1.3 ms of 3.4 per configuration)."""
+
+
+@nb.njit(**KERNEL)
+def _record_flush(stage, out, fb, n_out, i0, n, k0, count):
+    """Frames k0 .. k0 + count - 1 of ``stage`` (column, lane, frame) into rows i0 .. of out and fb."""
+    for j in range(stage.shape[0]):
+        for i in range(n):
+            if j < n_out:
+                for q in range(count):
+                    out[j, i0 + i, k0 + q] = stage[j, i, q]
+            else:
+                for q in range(count):
+                    fb[j - n_out, i0 + i, k0 + q] = stage[j, i, q]
+
+
 @nb.njit(**KERNEL)
 def _closed_loop_record_block(P_rows, PP, S_rows, PS, Y, inputs, out_at, out, fb_at, fb, i0, n):
     """``_closed_loop_block`` of a whole history (k0 = 0) recording only the workspace slots
     ``out_at`` (after each frame: core outputs) into ``out[j, i0 + i, k]`` and ``fb_at``
-    (before it: the sensors the frame reads) into ``fb[j, i0 + i, k]``; the fidelity sums
-    stay in the workspace, and the final states in it (not stored back)."""
+    (before it: the sensors the frame reads) into ``fb[j, i0 + i, k]``, staged
+    ``RECORD_FRAMES`` frames at a time; the fidelity sums and final states stay in the workspace."""
     w = new_block()
     core_load(w, P_rows, S_rows, i0, n)
     for i in range(n):
         plant_output(PP[i0 + i] if PP.shape[0] > 1 else PP[0], PS[i0 + i], 0, Y[i0 + i])
     nmax, noisy = plant_block_load(w, PP, PS, i0, n)
     _plant_outputs_load(w, Y, i0, n)
-    for kk in range(inputs.shape[0]):
+    n_out = out_at.shape[0]
+    stage = np.empty((n_out + fb_at.shape[0], LANES, RECORD_FRAMES))
+    t = inputs.shape[0]
+    for kk in range(t):
+        q = kk % RECORD_FRAMES
         for j in range(fb_at.shape[0]):
             a = fb_at[j]
             for i in range(n):
-                fb[j, i0 + i, kk] = w[a + i]
+                stage[n_out + j, i, q] = w[a + i]
         _loop_frame(w, n, inputs[kk], kk, nmax, noisy)
-        for j in range(out_at.shape[0]):
+        for j in range(n_out):
             a = out_at[j]
             for i in range(n):
-                out[j, i0 + i, kk] = w[a + i]
+                stage[j, i, q] = w[a + i]
+        if q == RECORD_FRAMES - 1 or kk == t - 1:
+            _record_flush(stage, out, fb, n_out, i0, n, kk - q, q + 1)
 
 
 @nb.njit(parallel=True, **KERNEL)
@@ -324,11 +349,12 @@ def run_closed_loop_recording(P, PP, PS0, inputs, out_at, out, fb_at, fb, parall
     (len(fb_at), N, T) the plant outputs at ``fb_at`` (:func:`record_offsets`), each
     bit-identical to that column of run_closed_loop's ``out``/``fb``: only the columns asked
     for are written, each configuration's column contiguous in time (what ``flightsim.metrics`` reads).
-    ``parallel``: None decides by size (as the other drivers), False runs on this thread alone."""
+    ``parallel``: None decides by size (as the other drivers) and runs serially when numba has
+    one thread (a sweep's worker process), False runs on this thread alone."""
     n, t = P.shape[0], inputs.shape[0]
     if out.shape != (out_at.shape[0], n, t) or fb.shape != (fb_at.shape[0], n, t):
         raise ValueError("run_closed_loop_recording: out/fb must be (columns, configurations, frames)")
     S, PS, Y = closed_loop_state(n, PS0)
-    par = _parallel(n, t) if parallel is None else parallel
+    par = (_parallel(n, t) and nb.get_num_threads() > 1) if parallel is None else parallel
     drive = _closed_loop_record_par if par else _closed_loop_record_ser
     drive(P, PP, S, PS, Y, inputs, out_at, out, fb_at, fb)

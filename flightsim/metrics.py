@@ -52,8 +52,6 @@ PERCEPTION_THRESHOLD_MPS2 = 0.17
 
 MAX_LAG_S = 2.0
 """Cross-correlation peaks are searched within +-2 s (the cues of interest lag by tens to hundreds of ms)."""
-LAG_STEP = 3
-"""Frames of the coarse grid on which a per-configuration lag search first finds its peak."""
 
 OMEGA_1RAD_S = 1.0
 SEGMENT_PERIODS = 5
@@ -134,46 +132,28 @@ def regression_gain(x, y):
     return _out(_ratio(sxy, sxx), x, y)
 
 
-def _correlation_at(xc: np.ndarray, yc: np.ndarray, first: np.ndarray, count: int) -> np.ndarray:
-    """c[i, j] = sum_t x[i, t] y[i, t + first[i] + j] (y zero outside), j < count, rows time-last;
-    a single row of x pairs with every row of y. Each lag copies whole rows of y (no element gather)."""
-    n = yc.shape[-1]
-    m = int(max(np.abs(first).max(), np.abs(first + count - 1).max()))
-    windows = np.lib.stride_tricks.sliding_window_view(np.pad(yc, ((0, 0), (m, m))), n, axis=-1)
-    rows = np.arange(yc.shape[0])
-    c = np.empty((yc.shape[0], count))
-    for j in range(count):
-        c[:, j] = (xc * windows[rows, first + m + j]).sum(axis=-1)
-    return c
-
-
 def _peak_candidates(xc: np.ndarray, yc: np.ndarray, m: int) -> tuple[np.ndarray, np.ndarray]:
-    """Consecutive lags (rows, L) about each row's cross-correlation peak within +-m, and c there.
+    """Every lag l within +-m (an (L,) array) and c[i, m + l] = sum_t x[i, t] y[i, t + l] (y zero
+    outside) of mean-removed rows; a single row of x pairs with every row of y.
 
-    One shared x (the aircraft input against every configuration): every lag,
-    as one matrix product with a Toeplitz matrix of x (BLAS). Per-row pairs: the
-    peak on a grid of ``LAG_STEP`` frames (``scipy.signal.fftconvolve`` of the
-    signals taken every LAG_STEP-th frame: a third of the transform length),
-    then every lag within one grid step of it at the full rate; exact for
-    signals with no content above the coarse grid's Nyquist frequency (10 Hz
-    at 60 Hz; the cues are below 3 Hz)."""
-    from scipy import signal
+    One shared x (the aircraft input against every configuration): one matrix
+    product with a Toeplitz matrix of x (BLAS; cheaper than two transforms per
+    row at +-2 s of lags). Per-row pairs: the product of their transforms,
+    ``scipy.fft.rfft`` of length ``next_fast_len(n + m)`` (no circular wrap
+    within +-m), inverted with ``irfft``; the cross-correlation theorem."""
+    from scipy import fft
 
     n = xc.shape[-1]
+    lags = np.arange(-m, m + 1)
     if xc.shape[0] == 1:
         xp = np.concatenate((np.zeros(m), xc[0], np.zeros(m)))
         toeplitz = np.lib.stride_tricks.sliding_window_view(xp, n)[::-1].T  # [t, m + l] = x[t - l]
-        c = yc @ np.ascontiguousarray(toeplitz)
-        return np.broadcast_to(np.arange(-m, m + 1), c.shape), c
-    q = LAG_STEP
-    xs, ys = xc[:, ::q], yc[:, ::q]
-    cs = signal.fftconvolve(ys, xs[:, ::-1], mode="full", axes=-1)
-    coarse = signal.correlation_lags(xs.shape[-1], xs.shape[-1], mode="full") * q
-    keep = np.abs(coarse) <= m
-    peak = coarse[keep][np.argmax(cs[:, keep], axis=-1)]
-    count = min(2 * q + 3, 2 * m + 1)
-    first = np.clip(peak - q - 1, -m, m - count + 1)
-    return first[:, None] + np.arange(count)[None, :], _correlation_at(xc, yc, first, count)
+        return lags, yc @ np.ascontiguousarray(toeplitz)
+    size = fft.next_fast_len(n + m, real=True)
+    spec = fft.rfft(yc, size, axis=-1)
+    spec *= np.conj(fft.rfft(xc, size, axis=-1))
+    r = fft.irfft(spec, size, axis=-1)  # r[l mod size] = c(l)
+    return lags, np.concatenate((r[:, size - m:], r[:, :m + 1]), axis=-1)
 
 
 def lag_ms(x, y, dt_s: float, max_lag_s: float = MAX_LAG_S):
@@ -198,7 +178,7 @@ def _lag_ms(xc: np.ndarray, yc: np.ndarray, dt_s: float, max_lag_s: float = MAX_
     den = c0 - 2.0 * c1 + c2
     with np.errstate(invalid="ignore", divide="ignore"):
         frac = np.where((k == k_in) & (den < 0.0), 0.5 * (c0 - c2) / den, 0.0)
-    lag = (lags[rows, k] + frac) * dt_s * 1000.0
+    lag = (lags[k] + frac) * dt_s * 1000.0
     flat = np.einsum("ij,ij->i", xc, xc) * np.einsum("ij,ij->i", yc, yc) == 0.0
     return np.where(flat, np.nan, lag)
 
@@ -309,12 +289,21 @@ def _perceived_error(f_aircraft_mps2, f_cab_mps2, dt_s: float) -> np.ndarray:
     return _cols(otolith((_cols(f_aircraft_mps2) - _cols(f_cab_mps2)).T, dt_s))
 
 
+def _rms(e: np.ndarray) -> np.ndarray:
+    return np.sqrt(np.einsum("ij,ij->i", e, e) / e.shape[-1])
+
+
+def _share_above(a: np.ndarray, threshold: float) -> np.ndarray:
+    """Share of each row's frames with a > threshold."""
+    return np.count_nonzero(a > threshold, axis=-1) / a.shape[-1]
+
+
 def perceived_error_rms(f_aircraft_mps2, f_cab_mps2, dt_s: float):
     """RMS of the perceived-motion error e = H_oto(f_aircraft) - H_oto(f_cab) (m/s^2),
     H_oto the otolith model of :func:`otolith`, on the absolute specific forces
     the pilot would feel in flight and feels in the cab."""
     e = _perceived_error(f_aircraft_mps2, f_cab_mps2, dt_s)
-    return _out(np.sqrt((e * e).mean(axis=-1)), f_aircraft_mps2, f_cab_mps2)
+    return _out(_rms(e), f_aircraft_mps2, f_cab_mps2)
 
 
 def perceived_exceed_frac(f_aircraft_mps2, f_cab_mps2, dt_s: float,
@@ -322,22 +311,24 @@ def perceived_exceed_frac(f_aircraft_mps2, f_cab_mps2, dt_s: float,
     """Share of frames with |H_oto(f_aircraft) - H_oto(f_cab)| above the
     perception threshold (0.17 m/s^2, thesis Section 2.2)."""
     e = _perceived_error(f_aircraft_mps2, f_cab_mps2, dt_s)
-    return _out((np.abs(e) > threshold_mps2).mean(axis=-1), f_aircraft_mps2, f_cab_mps2)
+    return _out(_share_above(np.abs(e), threshold_mps2), f_aircraft_mps2, f_cab_mps2)
 
 
 def false_cue_frac(f_aircraft_mps2, f_cab_mps2, threshold_mps2: float = PERCEPTION_THRESHOLD_MPS2):
     """Share of frames in which cab and aircraft specific-force increments have
     opposite signs with both beyond the perception threshold:
-    mean over frames of [f_a > th and f_c < -th] or [f_a < -th and f_c > th]."""
+    mean over frames of [f_a > th and f_c < -th] or [f_a < -th and f_c > th].
+
+    Computed as the share of s f_c > th with s = -1 where f_a > th, +1 where
+    f_a < -th, 0 elsewhere (exactly the same frames: a product by +-1 or 0 is exact)."""
     a, c = _cols(f_aircraft_mps2), _cols(f_cab_mps2)
-    false = ((a > threshold_mps2) & (c < -threshold_mps2)) | ((a < -threshold_mps2) & (c > threshold_mps2))
-    return _out(false.mean(axis=-1), f_aircraft_mps2, f_cab_mps2)
+    s = np.where(a > threshold_mps2, -1.0, np.where(a < -threshold_mps2, 1.0, 0.0))
+    return _out(_share_above(c * s, threshold_mps2), f_aircraft_mps2, f_cab_mps2)
 
 
 def jerk_rms(f_cab_mps2, dt_s: float):
     """RMS jerk of the cab (m/s^3): sqrt(mean(((f[k+1] - f[k]) / dt)^2)) of its specific force."""
-    j = np.diff(_cols(f_cab_mps2), axis=-1) / dt_s
-    return _out(np.sqrt((j * j).mean(axis=-1)), f_cab_mps2)
+    return _out(_rms(np.diff(_cols(f_cab_mps2), axis=-1)) / dt_s, f_cab_mps2)
 
 
 # ------------------------------------------------------------------ workspace
@@ -398,10 +389,14 @@ class Limits:
                       for name, get in _LIMIT_FIELDS.items()})
 
 
-def _at_or_beyond(a, lo, hi) -> np.ndarray:
-    """a (configs, frames) at or beyond [lo, hi], each bound a float or one per configuration."""
+def _at_or_beyond(a, lo, hi) -> np.ndarray | None:
+    """a (configs, frames) at or beyond [lo, hi], each bound a float or one per configuration;
+    None when no frame is (each row's extremes tell, at a fraction of the comparisons' cost)."""
     lo = np.asarray(lo, dtype=np.float64).reshape(-1, 1)
     hi = np.asarray(hi, dtype=np.float64).reshape(-1, 1)
+    low, high = a.min(axis=-1, keepdims=True), a.max(axis=-1, keepdims=True)
+    if not ((low <= lo) | (high >= hi) | np.isnan(low)).any():  # a nan hides the extremes: compare then
+        return None
     return (a <= lo) | (a >= hi)
 
 
@@ -424,17 +419,20 @@ def limit_time_frac(table: Mapping[str, np.ndarray], limits: Limits | None = Non
         ("phi_meas_deg", L.roll_travel_min_deg, L.roll_travel_max_deg),
         ("psi_meas_deg", L.yaw_travel_min_deg, L.yaw_travel_max_deg),
     )
-    shape_from = None
+    shape_from, rows, n_frames = None, 1, 0
     for name, lo, hi in tests:
         if name not in table:
             continue
         a = _cols(table[name])
+        rows, n_frames = max(rows, a.shape[0], np.size(lo), np.size(hi)), a.shape[-1]
         h = _at_or_beyond(a, lo, hi)
-        hit = h if hit is None else hit | h
+        if h is not None:
+            hit = h if hit is None else np.logical_or(hit, h, out=hit if hit.shape == h.shape else None)
         shape_from = table[name] if shape_from is None or np.ndim(table[name]) > 1 else shape_from
-    if hit is None:
+    if shape_from is None:
         raise KeyError("limit_time_frac needs command or measured angle columns")
-    return _out(hit.mean(axis=-1), shape_from)
+    frac = np.zeros(rows) if hit is None else np.count_nonzero(hit, axis=-1) / n_frames
+    return _out(np.broadcast_to(frac, (rows,)), shape_from)
 
 
 def max_abs(a):
@@ -450,8 +448,9 @@ def end_value(a):
 # ------------------------------------------------------------------ all of them
 
 
-_USED = ("az_fps2", "az_cab_fps2", "azhf_fps2", "accel_filt_g", "theta_cmd_deg", "phi_cmd_deg", "psi_cmd_deg",
+COLUMNS_READ = ("az_fps2", "az_cab_fps2", "azhf_fps2", "accel_filt_g", "theta_cmd_deg", "phi_cmd_deg", "psi_cmd_deg",
          "pitch_cmd_v", "roll_cmd_v", "yaw_cmd_v", "theta_meas_deg", "phi_meas_deg", "psi_meas_deg")
+"""The frame-table columns :func:`run_metrics` reads (a sweep records only these)."""
 
 
 def _contiguous(a) -> np.ndarray:
@@ -476,7 +475,7 @@ def run_metrics(table: Mapping[str, np.ndarray], dt_s: float, limits: Limits | N
     L = limits or Limits()
     # each column once into time-contiguous rows: views of (configs, frames, columns) batch output
     # have a stride of one frame's whole row, and every later pass would pay for it
-    table = {k: _contiguous(v) for k, v in table.items() if k in _USED}
+    table = {k: _contiguous(v) for k, v in table.items() if k in COLUMNS_READ}
     sc1 = np.asarray(L.sc1, dtype=np.float64)
     x = np.asarray(table["az_fps2"], dtype=np.float64) + G_FPS2
     cmd = np.asarray(table["azhf_fps2"], dtype=np.float64)
@@ -496,8 +495,9 @@ def run_metrics(table: Mapping[str, np.ndarray], dt_s: float, limits: Limits | N
         fa, fc = x * M_PER_FT, y * M_PER_FT
         r["gain_1rad"], r["phase_1rad_deg"], r["coherence_1rad"] = gain, phase, coh
         r["fidelity"] = fidelity_region(gain, phase, coh)
-        r["perceived_err_rms"] = perceived_error_rms(fa, fc, dt_s)
-        r["perceived_exceed_frac"] = perceived_exceed_frac(fa, fc, dt_s)
+        e = _perceived_error(fa, fc, dt_s)  # both perceived-motion metrics from one filtering
+        r["perceived_err_rms"] = _out(_rms(e), fa, fc)
+        r["perceived_exceed_frac"] = _out(_share_above(np.abs(e), PERCEPTION_THRESHOLD_MPS2), fa, fc)
         r["false_cue_frac"] = false_cue_frac(fa, fc)
         r["jerk_rms"] = jerk_rms(fc, dt_s)
     else:

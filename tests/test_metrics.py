@@ -55,22 +55,22 @@ def test_lag_of_many_configurations_both_paths():
 
 
 def test_cross_correlation_matches_scipy_correlate():
+    """Both routes (shared input: the Toeplitz product; per-configuration inputs: the transforms) are
+    scipy.signal.correlate at every lag within the window."""
     x, y = noise(seed=1)[:600], noise(seed=2, cols=3)[:600]
     x, y = x - x.mean(), y - y.mean(axis=0)
     lags = signal.correlation_lags(600, 600)
     keep = np.abs(lags) <= 40
     full = np.stack([signal.correlate(y[:, i], x)[keep] for i in range(3)])
     got_lags, shared = M._peak_candidates(x[None, :], y.T, 40)
-    np.testing.assert_array_equal(got_lags[0], np.arange(-40, 41))
+    np.testing.assert_array_equal(got_lags, np.arange(-40, 41))
     np.testing.assert_allclose(shared, full, rtol=1e-9, atol=1e-9)
-    first = np.array([-40, -3, 33])
-    got = M._correlation_at(np.repeat(x[None, :], 3, axis=0), y.T, first, 8)
-    for i in range(3):
-        np.testing.assert_allclose(got[i], full[i, first[i] + 40:first[i] + 48], rtol=1e-9, atol=1e-9)
+    _, per_row = M._peak_candidates(np.repeat(x[None, :], 3, axis=0), y.T, 40)
+    np.testing.assert_allclose(per_row, full, rtol=1e-9, atol=1e-9)
 
 
-def test_coarse_to_fine_peak_is_the_full_rate_peak():
-    """Per-configuration pairs: the peak found on the 3-frame grid, then refined, is the full-rate argmax."""
+def test_per_configuration_peak_is_the_full_rate_peak():
+    """Per-configuration pairs: the lag found is the full-rate argmax of scipy.signal.correlate."""
     xs = noise(cols=6, seed=11)
     ys = np.stack([delayed(xs[:, i], d) + 0.3 * noise(seed=20 + i) for i, d in enumerate([0, 1, 2, 13, 44, 100])],
                   axis=1)

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-BLOCK_BYTES = 192 << 20  # default budget of one block's frame outputs
+BLOCK_BYTES = 192 << 20  # default budget of one block's recorded columns
 
 
 @dataclass
@@ -59,12 +59,21 @@ class TaskResult:
     plots: dict = field(default_factory=dict)  # case index -> time-history plot (PNG data: URI)
 
 
-def block_size(n_frames: int, budget: int = BLOCK_BYTES) -> int:
-    """Configurations per block so that one block's frame outputs stay within ``budget`` bytes."""
-    from cueing.layout import LANES, N_OUTPUTS
+def recorded_columns() -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """The core outputs and the plant outputs a block records: the ones ``run_metrics`` reads."""
+    from cueing.layout import OUTPUT_NAMES
+    from flightsim.metrics import COLUMNS_READ
     from flightsim.replay import FEEDBACK_OUT
 
-    n = budget // max(n_frames * 8 * (N_OUTPUTS + len(FEEDBACK_OUT)), 1)
+    return (tuple(c for c in COLUMNS_READ if c in OUTPUT_NAMES), tuple(c for c in COLUMNS_READ if c in FEEDBACK_OUT))
+
+
+def block_size(n_frames: int, budget: int = BLOCK_BYTES) -> int:
+    """Configurations per block so that one block's recorded columns stay within ``budget`` bytes."""
+    from cueing.layout import LANES
+
+    core, plant = recorded_columns()
+    n = budget // max(n_frames * 8 * (len(core) + len(plant)), 1)
     return int(max(LANES, n // LANES * LANES))  # whole lane groups
 
 
@@ -166,9 +175,8 @@ def _run(task: Task):
 def run_block(P, PP, PS0, inputs: dict, dt_s: float, metrics, limits, want_traces: bool = False):
     """Closed-loop run of the rows of P over ``inputs``: each row's ``metrics`` (``limits``: the rows'
     ``flightsim.metrics.Limits``), and with ``want_traces`` the series the time-history plots draw."""
-    from cueing.batch import N_METRICS, run_closed_loop
+    from cueing.batch import record_offsets, run_closed_loop_recording
     from cueing.constants import G_FPS2
-    from cueing.layout import N_OUTPUTS, OUTPUT_NAMES
     from flightsim.metrics import run_metrics
     from flightsim.replay import FEEDBACK_OUT
     from maneuvers.frames import INPUT_COLUMNS
@@ -177,12 +185,14 @@ def run_block(P, PP, PS0, inputs: dict, dt_s: float, metrics, limits, want_trace
     u = np.empty((T, len(INPUT_COLUMNS) - 1))
     for c, name in enumerate(INPUT_COLUMNS[1:]):
         u[:, c] = inputs[name]
-    out = np.empty((n, T, N_OUTPUTS))
-    fb = np.empty((n, T, len(FEEDBACK_OUT)))
-    run_closed_loop(P, PP, PS0, u, out, fb, np.zeros((n, N_METRICS)))
+    core, plant = recorded_columns()
+    out_at, fb_at = record_offsets(core, [FEEDBACK_OUT.index(c) for c in plant])
+    out, fb = np.empty((len(core), n, T)), np.empty((len(plant), n, T))
+    run_closed_loop_recording(P, PP, PS0, u, out_at, out, fb_at, fb)
+    # (frames, configs) views whose transposes are each configuration's contiguous series
     table = {name: np.asarray(inputs[name]) for name in INPUT_COLUMNS}
-    table.update({name: out[:, :, c].T for c, name in enumerate(OUTPUT_NAMES)})
-    table.update({name: fb[:, :, c].T for c, name in enumerate(FEEDBACK_OUT)})
+    table.update({name: out[j].T for j, name in enumerate(core)})
+    table.update({name: fb[j].T for j, name in enumerate(plant)})
     got = run_metrics(table, dt_s, limits)
     values = {m: np.broadcast_to(np.asarray(got[m]), (n,)) for m in metrics}
     traces = {}

@@ -147,8 +147,8 @@ def _peak_candidates(xc: np.ndarray, yc: np.ndarray, m: int) -> tuple[np.ndarray
     lags = np.arange(-m, m + 1)
     if xc.shape[0] == 1:
         xp = np.concatenate((np.zeros(m), xc[0], np.zeros(m)))
-        toeplitz = np.lib.stride_tricks.sliding_window_view(xp, n)[::-1].T  # [t, m + l] = x[t - l]
-        return lags, yc @ np.ascontiguousarray(toeplitz)
+        windows = np.lib.stride_tricks.sliding_window_view(xp, 2 * m + 1)  # [t, m - l] = x[t - l]
+        return lags, (yc @ np.ascontiguousarray(windows))[:, ::-1]
     size = fft.next_fast_len(n + m, real=True)
     spec = fft.rfft(yc, size, axis=-1)
     spec *= np.conj(fft.rfft(xc, size, axis=-1))
@@ -442,7 +442,7 @@ def max_abs(a):
 
 def end_value(a):
     """a at the last frame (``end_pitch_deg``: the pitch the run leaves the cab at)."""
-    return _out(_cols(a)[:, -1], a)
+    return _out(_cols(a)[:, -1].copy(), a)
 
 
 # ------------------------------------------------------------------ all of them

@@ -29,7 +29,7 @@ from pathlib import Path
 
 from flightsim.errors import FlightsimError
 from flightsim.sweep.spec import SweepSpec, format_value
-from flightsim.sweep.task import Case, Task, TaskResult, block_size, run_task
+from flightsim.sweep.task import Case, Task, TaskResult, block_size, free_buffers, run_task
 
 
 @dataclass
@@ -154,6 +154,7 @@ def run_sweep(spec: SweepSpec, out: Path, resume: bool = False, scheduler: str |
             outcome.n_failed += sum(1 for r in res.results if r.error)
             outcome.plots.update(res.plots)
             advance(len(res.results))
+    free_buffers()
     outcome.files = results.finish("case")
     if report and spec.thesis:
         _redo_plots(spec, sources, outcome.plots)

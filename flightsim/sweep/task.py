@@ -98,8 +98,10 @@ def _freeze(v):
     return tuple(_freeze(x) for x in v) if isinstance(v, list) else v
 
 
-def with_setting(obj, parts: list[str], value):
-    """``obj`` (a configuration dataclass) with the dotted field ``parts`` set to ``value``, validated.
+def with_settings(obj, settings: list[tuple[list[str], object]]):
+    """``obj`` (a configuration dataclass) with each dotted field ``parts`` of ``settings`` set
+    to its value, validated: one ``dataclasses.replace`` per section touched (a grid point of
+    two ``heave`` settings replaces ``heave`` once).
 
     The fast path of a grid point: ``dataclasses.replace`` runs each section's
     checks, while the value's type was checked when the spec was read
@@ -107,13 +109,19 @@ def with_setting(obj, parts: list[str], value):
     """
     import dataclasses
 
-    head = parts[0]
-    if len(parts) > 1:
-        return dataclasses.replace(obj, **{head: with_setting(getattr(obj, head), parts[1:], value)})
-    old = getattr(obj, head)
-    if isinstance(old, float) and isinstance(value, int) and not isinstance(value, bool):
-        value = float(value)
-    return dataclasses.replace(obj, **{head: _freeze(value)})
+    changes, nested = {}, {}
+    for parts, value in settings:
+        head = parts[0]
+        if len(parts) > 1:
+            nested.setdefault(head, []).append((parts[1:], value))
+            continue
+        old = getattr(obj, head)
+        if isinstance(old, float) and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        changes[head] = _freeze(value)
+    for head, sub in nested.items():
+        changes[head] = with_settings(getattr(obj, head), sub)
+    return dataclasses.replace(obj, **changes)
 
 
 def _configs(task: Task):
@@ -126,9 +134,7 @@ def _configs(task: Task):
         try:
             if c.config not in bases:
                 bases[c.config] = with_plant(load_config(c.config, task.settings), task.plant, None)
-            cfg = bases[c.config]
-            for name, value in c.grid:
-                cfg = with_setting(cfg, name.split("."), value)
+            cfg = with_settings(bases[c.config], [(name.split("."), value) for name, value in c.grid])
             good.append((c, cfg))
         except CueingError as exc:
             failed.append(CaseResult(c.index, {}, _one_line(exc)))
@@ -172,6 +178,24 @@ def _run(task: Task):
     return results, plots
 
 
+_recording: list = []  # this process's recording buffer, reused block after block (see _record_buffer)
+
+
+def _record_buffer(shape: tuple[int, ...]) -> np.ndarray:
+    """An uninitialised float64 array of ``shape`` on this process's recording buffer: a fresh
+    block-sized array (about 180 MB) is mapped afresh by the allocator every time and its first
+    writes page-fault (measured 0.2 ms per configuration), so the largest one so far is kept."""
+    size = int(np.prod(shape))
+    if not _recording or _recording[0].size < size:
+        _recording[:] = [np.empty(size)]
+    return _recording[0][:size].reshape(shape)
+
+
+def free_buffers() -> None:
+    """Drop the recording buffer (the sweep is over)."""
+    _recording.clear()
+
+
 def run_block(P, PP, PS0, inputs: dict, dt_s: float, metrics, limits, want_traces: bool = False):
     """Closed-loop run of the rows of P over ``inputs``: each row's ``metrics`` (``limits``: the rows'
     ``flightsim.metrics.Limits``), and with ``want_traces`` the series the time-history plots draw."""
@@ -187,14 +211,15 @@ def run_block(P, PP, PS0, inputs: dict, dt_s: float, metrics, limits, want_trace
         u[:, c] = inputs[name]
     core, plant = recorded_columns()
     out_at, fb_at = record_offsets(core, [FEEDBACK_OUT.index(c) for c in plant])
-    out, fb = np.empty((len(core), n, T)), np.empty((len(plant), n, T))
+    buf = _record_buffer(((len(core) + len(plant)), n, T))
+    out, fb = buf[:len(core)], buf[len(core):]
     run_closed_loop_recording(P, PP, PS0, u, out_at, out, fb_at, fb)
     # (frames, configs) views whose transposes are each configuration's contiguous series
     table = {name: np.asarray(inputs[name]) for name in INPUT_COLUMNS}
     table.update({name: out[j].T for j, name in enumerate(core)})
     table.update({name: fb[j].T for j, name in enumerate(plant)})
     got = run_metrics(table, dt_s, limits)
-    values = {m: np.broadcast_to(np.asarray(got[m]), (n,)) for m in metrics}
+    values = {m: np.broadcast_to(np.array(got[m]), (n,)) for m in metrics}  # copies: none may view the buffer
     traces = {}
     if want_traces:
         filt = table["accel_filt_g"].T

@@ -13,6 +13,7 @@ cases with its message: a task never raises.
 
 from __future__ import annotations
 
+import threading
 import time
 import traceback
 from dataclasses import dataclass, field
@@ -178,22 +179,24 @@ def _run(task: Task):
     return results, plots
 
 
-_recording: list = []  # this process's recording buffer, reused block after block (see _record_buffer)
+_recording = threading.local()  # each thread's recording buffer, reused block after block (see _record_buffer)
 
 
 def _record_buffer(shape: tuple[int, ...]) -> np.ndarray:
-    """An uninitialised float64 array of ``shape`` on this process's recording buffer: a fresh
-    block-sized array (about 180 MB) is mapped afresh by the allocator every time and its first
-    writes page-fault (measured 0.2 ms per configuration), so the largest one so far is kept."""
+    """An uninitialised float64 array of ``shape`` on this thread's recording buffer (threads of
+    a Dask worker run tasks side by side): a fresh block-sized array (about 180 MB) is mapped
+    afresh by the allocator every time and its first writes page-fault (measured 0.2 ms per
+    configuration), so the largest one so far is kept."""
     size = int(np.prod(shape))
-    if not _recording or _recording[0].size < size:
-        _recording[:] = [np.empty(size)]
-    return _recording[0][:size].reshape(shape)
+    buf = getattr(_recording, "buf", None)
+    if buf is None or buf.size < size:
+        buf = _recording.buf = np.empty(size)
+    return buf[:size].reshape(shape)
 
 
 def free_buffers() -> None:
-    """Drop the recording buffer (the sweep is over)."""
-    _recording.clear()
+    """Drop this thread's recording buffer (the sweep is over)."""
+    _recording.buf = None
 
 
 def run_block(P, PP, PS0, inputs: dict, dt_s: float, metrics, limits, want_traces: bool = False):

@@ -82,6 +82,19 @@ def test_per_configuration_peak_is_the_full_rate_peak():
         assert round(got[i] / (DT * 1000.0)) == lags[keep][np.argmax(c[keep])]
 
 
+def test_two_echoes_give_the_larger_ones_lag():
+    """y = x delayed 20 frames + 0.97 x advanced 18: the cross-correlation peaks at +20 (the larger
+    echo), with a nearly as high peak at -18 that lies on a 3-frame grid; per-configuration inputs
+    too (a coarse-grid search would return -18)."""
+    x = noise(cutoff_hz=5.0)
+    advanced = np.zeros_like(x)
+    advanced[:-18] = x[18:]
+    y = delayed(x, 20) + 0.97 * advanced
+    got = M.lag_ms(np.stack([x, x], axis=1), np.stack([y, y], axis=1), DT)
+    np.testing.assert_allclose(got, 20 * DT * 1000.0, atol=1.0)
+    assert M.lag_ms(x, y, DT) == pytest.approx(20 * DT * 1000.0, abs=1.0)
+
+
 def test_scaled_copy_gives_its_gain_and_full_correlation():
     x = noise()
     assert M.regression_gain(x, 2.5 * x + 3.0) == pytest.approx(2.5, rel=1e-12)

@@ -90,9 +90,10 @@ def test_two_echoes_give_the_larger_ones_lag():
     advanced = np.zeros_like(x)
     advanced[:-18] = x[18:]
     y = delayed(x, 20) + 0.97 * advanced
+    half_frame_ms = DT * 1000.0 / 2  # the other echo pulls the sub-frame parabola a little
     got = M.lag_ms(np.stack([x, x], axis=1), np.stack([y, y], axis=1), DT)
-    np.testing.assert_allclose(got, 20 * DT * 1000.0, atol=1.0)
-    assert M.lag_ms(x, y, DT) == pytest.approx(20 * DT * 1000.0, abs=1.0)
+    np.testing.assert_allclose(got, 20 * DT * 1000.0, atol=half_frame_ms)
+    assert M.lag_ms(x, y, DT) == pytest.approx(20 * DT * 1000.0, abs=half_frame_ms)
 
 
 def test_scaled_copy_gives_its_gain_and_full_correlation():

@@ -24,14 +24,15 @@ from flightsim.sweep.spec import parse_spec, thesis_spec
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=100, help="grid steps per axis")
-    ap.add_argument("--workers", type=int, default=None, help="local worker processes (default: one per core)")
+    ap.add_argument("--workers", type=int, default=None,
+                    help="local worker processes (default: all in this process, the kernel threading over the cores)")
     ap.add_argument("--no-thesis", action="store_true", help="time the grid only")
     a = ap.parse_args()
     grid = parse_spec({"name": "bench", "histories": ["fc1"], "configs": ["fc1/af1-1"],
                        "grid": {"heave.kp": {"from": 0.1, "to": 10.0, "steps": a.steps},
                                 "heave.tau_il_s": {"from": 0.02, "to": 6.0, "steps": a.steps}}}, "bench")
     with tempfile.TemporaryDirectory() as tmp:
-        # 65 configurations: loads the serial and the parallel compiled kernels
+        # 65 configurations: loads the parallel compiled kernel (the thesis sweep's blocks are serial)
         small = parse_spec({"name": "warm", "histories": ["fc1"], "configs": ["fc1/af1-1"],
                             "grid": {"heave.kp": {"from": 0.1, "to": 10.0, "steps": 65}}}, "warm-up")
         run_sweep(small, Path(tmp) / "warm", report=False, workers=1)

@@ -327,7 +327,7 @@ def _closed_loop_record_block(P_rows, PP, S_rows, PS, Y, inputs, out_at, out, fb
             _record_flush(stage, out, fb, n_out, i0, n, kk - q, q + 1)
 
 
-@nb.njit(parallel=True, **KERNEL)
+@nb.njit(parallel=True, nogil=True, **KERNEL)
 def _closed_loop_record_par(P_rows, PP, S_rows, PS, Y, inputs, out_at, out, fb_at, fb):
     n = P_rows.shape[0]
     for b in nb.prange((n + LANES - 1) // LANES):
@@ -335,7 +335,7 @@ def _closed_loop_record_par(P_rows, PP, S_rows, PS, Y, inputs, out_at, out, fb_a
                                   min(LANES, n - b * LANES))
 
 
-@nb.njit(**KERNEL)
+@nb.njit(nogil=True, **KERNEL)
 def _closed_loop_record_ser(P_rows, PP, S_rows, PS, Y, inputs, out_at, out, fb_at, fb):
     n = P_rows.shape[0]
     for b in range((n + LANES - 1) // LANES):
@@ -350,7 +350,9 @@ def run_closed_loop_recording(P, PP, PS0, inputs, out_at, out, fb_at, fb, parall
     bit-identical to that column of run_closed_loop's ``out``/``fb``: only the columns asked
     for are written, each configuration's column contiguous in time (what ``flightsim.metrics`` reads).
     ``parallel``: None decides by size (as the other drivers) and runs serially when numba has
-    one thread (a sweep's worker process), False runs on this thread alone."""
+    one thread (a sweep's worker process), False runs on this thread alone. Both release the
+    GIL: threads of one process run blocks side by side (serially each: numba's default
+    threading layer takes one parallel call at a time)."""
     n, t = P.shape[0], inputs.shape[0]
     if out.shape != (out_at.shape[0], n, t) or fb.shape != (fb_at.shape[0], n, t):
         raise ValueError("run_closed_loop_recording: out/fb must be (columns, configurations, frames)")

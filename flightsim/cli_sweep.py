@@ -35,7 +35,8 @@ def sweep_cmd(
     scheduler: Annotated[Optional[str], typer.Option(
         metavar="tcp://HOST:PORT", help="Run the cases on this Dask distributed scheduler.")] = None,
     workers: Annotated[Optional[int], typer.Option(
-        metavar="N", show_default="one per core", help="Local worker processes (1: all in this process).")] = None,
+        metavar="N", show_default="1: in this process, the kernel threading over the cores",
+        help="Local worker processes.")] = None,
     no_report: Annotated[bool, typer.Option("--no-report", help="Write results only, no report.html.")] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
 ) -> None:

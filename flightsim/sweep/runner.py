@@ -2,12 +2,14 @@
 
 Where tasks run:
 
-- one worker (``workers=1``, or a single task): in this process, the kernel's
-  own threads (numba prange over lane groups) using every core;
-- several (default: one per core, at most one per task, when the sweep has
-  at least ``PROCESS_MIN_CONFIG_FRAMES`` of work): spawned local processes,
-  one numba thread each, so blocks of several histories (or of one long grid)
-  run side by side;
+- default, and ``workers=1``: in this process, one task at a time, the
+  kernel's own threads (numba prange over lane groups) using every core and
+  the metrics on this thread. Measured on two cores (2,500 configurations of
+  ``bench/sweep_speed.py --steps 50``, load average 3-4): 11.4 s, against
+  20.8 s in two spawned processes (each takes seconds to import numba and load
+  the kernels) and 23.1 s on two threads of this process (tasks side by side,
+  serial kernels releasing the GIL: each ran at a quarter of the speed);
+- ``workers=N`` (N > 1): N spawned local processes, one numba thread each;
 - ``scheduler="tcp://HOST:PORT"``: an existing Dask distributed cluster
   (``dask scheduler`` and ``dask worker tcp://HOST:PORT`` on machines where
   flightsim is installed); the tasks carry their history, so workers need no
@@ -188,17 +190,12 @@ def _progress(enabled: bool, total: int, label: str):
         yield lambda n: prog.advance(task, n)
 
 
-PROCESS_MIN_CONFIG_FRAMES = 5_000_000
-"""Below this much work (about 10 s today) the default runs in this process: a spawned worker
-takes seconds to import numba and load the kernels (the thesis sweep: 10.6 s here, 25 s in two workers)."""
-
-
 def _executor(tasks: list[Task], scheduler: str | None, workers: int | None):
     if scheduler is not None:
+        for t in tasks:
+            t.serial_kernel = True  # a Dask worker's threads run tasks side by side
         return _dask(tasks, scheduler)
-    if workers is None and sum(len(t.cases) * len(t.inputs["t_s"]) for t in tasks) < PROCESS_MIN_CONFIG_FRAMES:
-        workers = 1
-    n = min(workers or os.cpu_count() or 1, len(tasks))
+    n = min(workers or 1, len(tasks))
     if n <= 1:
         return contextlib.nullcontext(run_task(t) for t in tasks)
     return _processes(tasks, n)

@@ -43,6 +43,7 @@ class Task:
     plant: str | None = None
     metrics: tuple[str, ...] = ()
     plots: bool = False  # also return each case's time-history plot (the thesis report)
+    serial_kernel: bool = False  # the kernel on the calling thread alone (a Dask worker's threads run tasks side by side)
 
 
 @dataclass
@@ -165,7 +166,7 @@ def _run(task: Task):
         first = built[cfgs[0].plant]
         PP = first.params[None, :] if len(built) == 1 else np.stack([built[cfg.plant].params for cfg in cfgs])
         values, tr = run_block(P, PP, first.initial_state(), u, dt_s, task.metrics, Limits.from_configs(cfgs),
-                               task.plots)
+                               task.plots, False if task.serial_kernel else None)
         for i, (c, cfg) in enumerate(group):
             row = {"algorithm": cfg.heave.algorithm}
             row.update({m: values[m][i] for m in task.metrics})
@@ -199,9 +200,11 @@ def free_buffers() -> None:
     _recording.buf = None
 
 
-def run_block(P, PP, PS0, inputs: dict, dt_s: float, metrics, limits, want_traces: bool = False):
+def run_block(P, PP, PS0, inputs: dict, dt_s: float, metrics, limits, want_traces: bool = False,
+              parallel: bool | None = None):
     """Closed-loop run of the rows of P over ``inputs``: each row's ``metrics`` (``limits``: the rows'
-    ``flightsim.metrics.Limits``), and with ``want_traces`` the series the time-history plots draw."""
+    ``flightsim.metrics.Limits``), and with ``want_traces`` the series the time-history plots draw;
+    ``parallel`` as ``cueing.batch.run_closed_loop_recording``'s."""
     from cueing.batch import record_offsets, run_closed_loop_recording
     from cueing.constants import G_FPS2
     from flightsim.metrics import run_metrics
@@ -216,7 +219,7 @@ def run_block(P, PP, PS0, inputs: dict, dt_s: float, metrics, limits, want_trace
     out_at, fb_at = record_offsets(core, [FEEDBACK_OUT.index(c) for c in plant])
     buf = _record_buffer(((len(core) + len(plant)), n, T))
     out, fb = buf[:len(core)], buf[len(core):]
-    run_closed_loop_recording(P, PP, PS0, u, out_at, out, fb_at, fb)
+    run_closed_loop_recording(P, PP, PS0, u, out_at, out, fb_at, fb, parallel)
     # (frames, configs) views whose transposes are each configuration's contiguous series
     table = {name: np.asarray(inputs[name]) for name in INPUT_COLUMNS}
     table.update({name: out[j].T for j, name in enumerate(core)})

@@ -3,14 +3,15 @@
 Every function takes signals shaped ``(n_frames,)`` or ``(n_frames, n_configs)``
 (time along axis 0; a 1-D signal such as the aircraft input is shared by all
 configurations) and returns a float for 1-D input or an ``(n_configs,)`` array.
-Spectra and correlations use ``scipy.signal`` (fftconvolve/correlation_lags,
-get_window, bilinear/lfilter): no hand-written transform. Two estimators are
+Spectra and correlations use ``scipy.signal`` and ``scipy.fft`` (get_window,
+bilinear/lfilter; rfft/irfft/next_fast_len for the cross-correlation of
+per-configuration pairs): no hand-written transform. Two estimators are
 evaluated only where they are read, for speed over thousands of
 configurations: the Welch H1 at its one 1 rad/s bin, and the cross-correlation
 at its +-2 s of lags (tests check both against ``scipy.signal.csd``/``welch``
-and ``correlate``). Internally signals run time-last, rows = configurations
-(the batch drivers' layout); :func:`run_metrics` copies each column it reads
-once into time-contiguous rows.
+and ``correlate``). Internally signals run time-last, rows = configurations;
+:func:`run_metrics` copies a column it reads into time-contiguous rows only
+when it is not already (a sweep's recording driver writes them so).
 
 Signals (frame-table columns, ft/s^2, down positive, increments from 1 g):
 
@@ -473,8 +474,8 @@ def run_metrics(table: Mapping[str, np.ndarray], dt_s: float, limits: Limits | N
     the commanded pitch.
     """
     L = limits or Limits()
-    # each column once into time-contiguous rows: views of (configs, frames, columns) batch output
-    # have a stride of one frame's whole row, and every later pass would pay for it
+    # each column into time-contiguous rows (a copy only for another layout, such as the
+    # (configs, frames, columns) output of run_closed_loop: every later pass would pay for its stride)
     table = {k: _contiguous(v) for k, v in table.items() if k in COLUMNS_READ}
     sc1 = np.asarray(L.sc1, dtype=np.float64)
     x = np.asarray(table["az_fps2"], dtype=np.float64) + G_FPS2

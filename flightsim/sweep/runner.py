@@ -5,10 +5,11 @@ Where tasks run:
 - default, and ``workers=1``: in this process, one task at a time, the
   kernel's own threads (numba prange over lane groups) using every core and
   the metrics on this thread. Measured on two cores (2,500 configurations of
-  ``bench/sweep_speed.py --steps 50``, load average 3-4): 11.4 s, against
-  20.8 s in two spawned processes (each takes seconds to import numba and load
-  the kernels) and 23.1 s on two threads of this process (tasks side by side,
-  serial kernels releasing the GIL: each ran at a quarter of the speed);
+  ``bench/sweep_speed.py --steps 50``, load average 3-4): 11.4-21.6 s,
+  against 20.8-40.4 s in two spawned processes (each takes seconds to import
+  numba and load the kernels) and 23.1 s on two threads of this process
+  (tasks side by side, serial kernels releasing the GIL: each ran at a
+  quarter of the speed);
 - ``workers=N`` (N > 1): N spawned local processes, one numba thread each;
 - ``scheduler="tcp://HOST:PORT"``: an existing Dask distributed cluster
   (``dask scheduler`` and ``dask worker tcp://HOST:PORT`` on machines where

@@ -5,9 +5,10 @@ block's frames in order on one block workspace (``cueing.layout``: structure
 of arrays, the loop over configurations innermost and contiguous), blocks in
 parallel (numba prange), each on a workspace of its own; a serial call reuses
 the calling thread's (``cueing.aot.workspace``), so a caller stepping frame by
-frame (the fly loop under ``--realtime``) allocates nothing. Every configuration computes the same operations
-whatever block or lane it lands in, so configuration i of a batch computes
-exactly what a single run of it computes (tests assert equality to the bit).
+frame (the fly loop under ``--realtime``) allocates nothing. Every
+configuration computes the same operations whatever block or lane it lands
+in, so configuration i of a batch computes exactly what a single run of it
+computes (tests assert equality to the bit).
 
 Closed loop, frame k (``closed_loop_frame``, shared with ``cueing.analysis``):
 the core reads the plant's sensors at t_k, commands, and the plant holds the
@@ -20,9 +21,8 @@ import cueing.jit  # noqa: F401  (first: numba's vector width, see there)
 import numba as nb
 import numpy as np
 
-from cueing.aot import closed_loop_state  # noqa: F401  (re-exported: one definition, numba-free)
+from cueing.aot import closed_loop_state, workspace  # closed_loop_state re-exported: one definition, numba-free
 from cueing.constants import G_FPS2
-from cueing.aot import workspace
 from cueing.core import KERNEL, block_clear, core_frame, core_load, core_outputs, core_reset, core_store, new_block
 from cueing.layout import LANES, METRIC_NAMES, N_AIRCRAFT_INPUTS, N_INPUTS, N_METRICS, N_STATE, M, O, P, U  # noqa: F401
 from cueing.plant import N_OUT as N_PLANT_OUT
@@ -258,3 +258,101 @@ def step_batch(P, S, U_rows, out):
 def reset_batch(P, S, U_rows):
     """Reset every row with its first frame's inputs U (N, 9)."""
     _step_rows(P, S, U_rows, np.zeros((P.shape[0], 0)), True, workspace())
+
+
+# ---------------------------------------------------------------- recording chosen columns
+
+
+def record_offsets(core_names, plant_names) -> tuple[np.ndarray, np.ndarray]:
+    """Block-workspace offsets (lane 0) of core outputs ``core_names`` (``OUTPUT_NAMES``)
+    and plant outputs ``plant_names`` (the plant's ``N_OUT``, in its order by index), for
+    :func:`run_closed_loop_recording`."""
+    from cueing.layout import OUTPUT_NAMES
+
+    core = [O[0] + OUTPUT_NAMES.index(name) * LANES for name in core_names]
+    plant = [WY + c * LANES for c in plant_names]
+    return np.array(core, dtype=np.int64), np.array(plant, dtype=np.int64)
+
+
+RECORD_FRAMES = 8
+"""Frames a recording block stages per configuration and column before writing them as one run
+(8 float64: one cache line): writing one value per configuration per frame straight into
+time-contiguous rows cost about as much as the frame itself (1.3 ms of 3.4 per configuration)."""
+
+
+@nb.njit(**KERNEL)
+def _record_flush(stage, out, fb, n_out, i0, n, k0, count):
+    """Frames k0 .. k0 + count - 1 of ``stage`` (column, lane, frame) into rows i0 .. of out and fb."""
+    for j in range(stage.shape[0]):
+        for i in range(n):
+            if j < n_out:
+                for q in range(count):
+                    out[j, i0 + i, k0 + q] = stage[j, i, q]
+            else:
+                for q in range(count):
+                    fb[j - n_out, i0 + i, k0 + q] = stage[j, i, q]
+
+
+@nb.njit(**KERNEL)
+def _closed_loop_record_block(P_rows, PP, S_rows, PS, Y, inputs, out_at, out, fb_at, fb, i0, n):
+    """``_closed_loop_block`` of a whole history (k0 = 0) recording only the workspace slots
+    ``out_at`` (after each frame: core outputs) into ``out[j, i0 + i, k]`` and ``fb_at``
+    (before it: the sensors the frame reads) into ``fb[j, i0 + i, k]``, staged
+    ``RECORD_FRAMES`` frames at a time; the fidelity sums and final states stay in the workspace."""
+    w = new_block()
+    core_load(w, P_rows, S_rows, i0, n)
+    for i in range(n):
+        plant_output(PP[i0 + i] if PP.shape[0] > 1 else PP[0], PS[i0 + i], 0, Y[i0 + i])
+    nmax, noisy = plant_block_load(w, PP, PS, i0, n)
+    _plant_outputs_load(w, Y, i0, n)
+    n_out = out_at.shape[0]
+    stage = np.empty((n_out + fb_at.shape[0], LANES, RECORD_FRAMES))
+    t = inputs.shape[0]
+    for kk in range(t):
+        q = kk % RECORD_FRAMES
+        for j in range(fb_at.shape[0]):
+            a = fb_at[j]
+            for i in range(n):
+                stage[n_out + j, i, q] = w[a + i]
+        _loop_frame(w, n, inputs[kk], kk, nmax, noisy)
+        for j in range(n_out):
+            a = out_at[j]
+            for i in range(n):
+                stage[j, i, q] = w[a + i]
+        if q == RECORD_FRAMES - 1 or kk == t - 1:
+            _record_flush(stage, out, fb, n_out, i0, n, kk - q, q + 1)
+
+
+@nb.njit(parallel=True, nogil=True, **KERNEL)
+def _closed_loop_record_par(P_rows, PP, S_rows, PS, Y, inputs, out_at, out, fb_at, fb):
+    n = P_rows.shape[0]
+    for b in nb.prange((n + LANES - 1) // LANES):
+        _closed_loop_record_block(P_rows, PP, S_rows, PS, Y, inputs, out_at, out, fb_at, fb, b * LANES,
+                                  min(LANES, n - b * LANES))
+
+
+@nb.njit(nogil=True, **KERNEL)
+def _closed_loop_record_ser(P_rows, PP, S_rows, PS, Y, inputs, out_at, out, fb_at, fb):
+    n = P_rows.shape[0]
+    for b in range((n + LANES - 1) // LANES):
+        _closed_loop_record_block(P_rows, PP, S_rows, PS, Y, inputs, out_at, out, fb_at, fb, b * LANES,
+                                  min(LANES, n - b * LANES))
+
+
+def run_closed_loop_recording(P, PP, PS0, inputs, out_at, out, fb_at, fb, parallel=None):
+    """:func:`run_closed_loop` of a whole history recording chosen columns only, time-contiguous:
+    ``out`` (len(out_at), N, T) the core outputs at workspace offsets ``out_at``, ``fb``
+    (len(fb_at), N, T) the plant outputs at ``fb_at`` (:func:`record_offsets`), each
+    bit-identical to that column of run_closed_loop's ``out``/``fb``: only the columns asked
+    for are written, each configuration's column contiguous in time (what ``flightsim.metrics`` reads).
+    ``parallel``: None decides by size (as the other drivers) and runs serially when numba has
+    one thread (a sweep's worker process), False runs on this thread alone. Both release the
+    GIL: threads of one process run blocks side by side (serially each: numba's default
+    threading layer takes one parallel call at a time)."""
+    n, t = P.shape[0], inputs.shape[0]
+    if out.shape != (out_at.shape[0], n, t) or fb.shape != (fb_at.shape[0], n, t):
+        raise ValueError("run_closed_loop_recording: out/fb must be (columns, configurations, frames)")
+    S, PS, Y = closed_loop_state(n, PS0)
+    par = (_parallel(n, t) and nb.get_num_threads() > 1) if parallel is None else parallel
+    drive = _closed_loop_record_par if par else _closed_loop_record_ser
+    drive(P, PP, S, PS, Y, inputs, out_at, out, fb_at, fb)

@@ -55,22 +55,22 @@ def test_lag_of_many_configurations_both_paths():
 
 
 def test_cross_correlation_matches_scipy_correlate():
+    """Both routes (shared input: the Toeplitz product; per-configuration inputs: the transforms) are
+    scipy.signal.correlate at every lag within the window."""
     x, y = noise(seed=1)[:600], noise(seed=2, cols=3)[:600]
     x, y = x - x.mean(), y - y.mean(axis=0)
     lags = signal.correlation_lags(600, 600)
     keep = np.abs(lags) <= 40
     full = np.stack([signal.correlate(y[:, i], x)[keep] for i in range(3)])
     got_lags, shared = M._peak_candidates(x[None, :], y.T, 40)
-    np.testing.assert_array_equal(got_lags[0], np.arange(-40, 41))
+    np.testing.assert_array_equal(got_lags, np.arange(-40, 41))
     np.testing.assert_allclose(shared, full, rtol=1e-9, atol=1e-9)
-    first = np.array([-40, -3, 33])
-    got = M._correlation_at(np.repeat(x[None, :], 3, axis=0), y.T, first, 8)
-    for i in range(3):
-        np.testing.assert_allclose(got[i], full[i, first[i] + 40:first[i] + 48], rtol=1e-9, atol=1e-9)
+    _, per_row = M._peak_candidates(np.repeat(x[None, :], 3, axis=0), y.T, 40)
+    np.testing.assert_allclose(per_row, full, rtol=1e-9, atol=1e-9)
 
 
-def test_coarse_to_fine_peak_is_the_full_rate_peak():
-    """Per-configuration pairs: the peak found on the 3-frame grid, then refined, is the full-rate argmax."""
+def test_per_configuration_peak_is_the_full_rate_peak():
+    """Per-configuration pairs: the lag found is the full-rate argmax of scipy.signal.correlate."""
     xs = noise(cols=6, seed=11)
     ys = np.stack([delayed(xs[:, i], d) + 0.3 * noise(seed=20 + i) for i, d in enumerate([0, 1, 2, 13, 44, 100])],
                   axis=1)
@@ -80,6 +80,20 @@ def test_coarse_to_fine_peak_is_the_full_rate_peak():
         lags = signal.correlation_lags(T, T)
         keep = np.abs(lags) <= 120
         assert round(got[i] / (DT * 1000.0)) == lags[keep][np.argmax(c[keep])]
+
+
+def test_two_echoes_give_the_larger_ones_lag():
+    """y = x delayed 20 frames + 0.97 x advanced 18: the cross-correlation peaks at +20 (the larger
+    echo), with a nearly as high peak at -18 that lies on a 3-frame grid; per-configuration inputs
+    too (a coarse-grid search would return -18)."""
+    x = noise(cutoff_hz=5.0)
+    advanced = np.zeros_like(x)
+    advanced[:-18] = x[18:]
+    y = delayed(x, 20) + 0.97 * advanced
+    half_frame_ms = DT * 1000.0 / 2  # the other echo pulls the sub-frame parabola a little
+    got = M.lag_ms(np.stack([x, x], axis=1), np.stack([y, y], axis=1), DT)
+    np.testing.assert_allclose(got, 20 * DT * 1000.0, atol=half_frame_ms)
+    assert M.lag_ms(x, y, DT) == pytest.approx(20 * DT * 1000.0, abs=half_frame_ms)
 
 
 def test_scaled_copy_gives_its_gain_and_full_correlation():

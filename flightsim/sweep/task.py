@@ -13,13 +13,14 @@ cases with its message: a task never raises.
 
 from __future__ import annotations
 
+import threading
 import time
 import traceback
 from dataclasses import dataclass, field
 
 import numpy as np
 
-BLOCK_BYTES = 192 << 20  # default budget of one block's frame outputs
+BLOCK_BYTES = 192 << 20  # default budget of one block's recorded columns
 
 
 @dataclass
@@ -42,6 +43,7 @@ class Task:
     plant: str | None = None
     metrics: tuple[str, ...] = ()
     plots: bool = False  # also return each case's time-history plot (the thesis report)
+    serial_kernel: bool = False  # the kernel on the calling thread alone (a Dask worker's threads run tasks side by side)
 
 
 @dataclass
@@ -59,12 +61,21 @@ class TaskResult:
     plots: dict = field(default_factory=dict)  # case index -> time-history plot (PNG data: URI)
 
 
-def block_size(n_frames: int, budget: int = BLOCK_BYTES) -> int:
-    """Configurations per block so that one block's frame outputs stay within ``budget`` bytes."""
-    from cueing.layout import LANES, N_OUTPUTS
+def recorded_columns() -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """The core outputs and the plant outputs a block records: the ones ``run_metrics`` reads."""
+    from cueing.layout import OUTPUT_NAMES
+    from flightsim.metrics import COLUMNS_READ
     from flightsim.replay import FEEDBACK_OUT
 
-    n = budget // max(n_frames * 8 * (N_OUTPUTS + len(FEEDBACK_OUT)), 1)
+    return (tuple(c for c in COLUMNS_READ if c in OUTPUT_NAMES), tuple(c for c in COLUMNS_READ if c in FEEDBACK_OUT))
+
+
+def block_size(n_frames: int, budget: int = BLOCK_BYTES) -> int:
+    """Configurations per block so that one block's recorded columns stay within ``budget`` bytes."""
+    from cueing.layout import LANES
+
+    core, plant = recorded_columns()
+    n = budget // max(n_frames * 8 * (len(core) + len(plant)), 1)
     return int(max(LANES, n // LANES * LANES))  # whole lane groups
 
 
@@ -89,8 +100,10 @@ def _freeze(v):
     return tuple(_freeze(x) for x in v) if isinstance(v, list) else v
 
 
-def with_setting(obj, parts: list[str], value):
-    """``obj`` (a configuration dataclass) with the dotted field ``parts`` set to ``value``, validated.
+def with_settings(obj, settings: list[tuple[list[str], object]]):
+    """``obj`` (a configuration dataclass) with each dotted field ``parts`` of ``settings`` set
+    to its value, validated: one ``dataclasses.replace`` per section touched (a grid point of
+    two ``heave`` settings replaces ``heave`` once).
 
     The fast path of a grid point: ``dataclasses.replace`` runs each section's
     checks, while the value's type was checked when the spec was read
@@ -98,13 +111,19 @@ def with_setting(obj, parts: list[str], value):
     """
     import dataclasses
 
-    head = parts[0]
-    if len(parts) > 1:
-        return dataclasses.replace(obj, **{head: with_setting(getattr(obj, head), parts[1:], value)})
-    old = getattr(obj, head)
-    if isinstance(old, float) and isinstance(value, int) and not isinstance(value, bool):
-        value = float(value)
-    return dataclasses.replace(obj, **{head: _freeze(value)})
+    changes, nested = {}, {}
+    for parts, value in settings:
+        head = parts[0]
+        if len(parts) > 1:
+            nested.setdefault(head, []).append((parts[1:], value))
+            continue
+        old = getattr(obj, head)
+        if isinstance(old, float) and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        changes[head] = _freeze(value)
+    for head, sub in nested.items():
+        changes[head] = with_settings(getattr(obj, head), sub)
+    return dataclasses.replace(obj, **changes)
 
 
 def _configs(task: Task):
@@ -117,9 +136,7 @@ def _configs(task: Task):
         try:
             if c.config not in bases:
                 bases[c.config] = with_plant(load_config(c.config, task.settings), task.plant, None)
-            cfg = bases[c.config]
-            for name, value in c.grid:
-                cfg = with_setting(cfg, name.split("."), value)
+            cfg = with_settings(bases[c.config], [(name.split("."), value) for name, value in c.grid])
             good.append((c, cfg))
         except CueingError as exc:
             failed.append(CaseResult(c.index, {}, _one_line(exc)))
@@ -149,7 +166,7 @@ def _run(task: Task):
         first = built[cfgs[0].plant]
         PP = first.params[None, :] if len(built) == 1 else np.stack([built[cfg.plant].params for cfg in cfgs])
         values, tr = run_block(P, PP, first.initial_state(), u, dt_s, task.metrics, Limits.from_configs(cfgs),
-                               task.plots)
+                               task.plots, False if task.serial_kernel else None)
         for i, (c, cfg) in enumerate(group):
             row = {"algorithm": cfg.heave.algorithm}
             row.update({m: values[m][i] for m in task.metrics})
@@ -163,12 +180,33 @@ def _run(task: Task):
     return results, plots
 
 
-def run_block(P, PP, PS0, inputs: dict, dt_s: float, metrics, limits, want_traces: bool = False):
+_recording = threading.local()  # each thread's recording buffer, reused block after block (see _record_buffer)
+
+
+def _record_buffer(shape: tuple[int, ...]) -> np.ndarray:
+    """An uninitialised float64 array of ``shape`` on this thread's recording buffer (threads of
+    a Dask worker run tasks side by side): a fresh block-sized array (about 180 MB) is mapped
+    afresh by the allocator every time and its first writes page-fault (measured 0.2 ms per
+    configuration), so the largest one so far is kept."""
+    size = int(np.prod(shape))
+    buf = getattr(_recording, "buf", None)
+    if buf is None or buf.size < size:
+        buf = _recording.buf = np.empty(size)
+    return buf[:size].reshape(shape)
+
+
+def free_buffers() -> None:
+    """Drop this thread's recording buffer (the sweep is over)."""
+    _recording.buf = None
+
+
+def run_block(P, PP, PS0, inputs: dict, dt_s: float, metrics, limits, want_traces: bool = False,
+              parallel: bool | None = None):
     """Closed-loop run of the rows of P over ``inputs``: each row's ``metrics`` (``limits``: the rows'
-    ``flightsim.metrics.Limits``), and with ``want_traces`` the series the time-history plots draw."""
-    from cueing.batch import N_METRICS, run_closed_loop
+    ``flightsim.metrics.Limits``), and with ``want_traces`` the series the time-history plots draw;
+    ``parallel`` as ``cueing.batch.run_closed_loop_recording``'s."""
+    from cueing.batch import record_offsets, run_closed_loop_recording
     from cueing.constants import G_FPS2
-    from cueing.layout import N_OUTPUTS, OUTPUT_NAMES
     from flightsim.metrics import run_metrics
     from flightsim.replay import FEEDBACK_OUT
     from maneuvers.frames import INPUT_COLUMNS
@@ -177,14 +215,17 @@ def run_block(P, PP, PS0, inputs: dict, dt_s: float, metrics, limits, want_trace
     u = np.empty((T, len(INPUT_COLUMNS) - 1))
     for c, name in enumerate(INPUT_COLUMNS[1:]):
         u[:, c] = inputs[name]
-    out = np.empty((n, T, N_OUTPUTS))
-    fb = np.empty((n, T, len(FEEDBACK_OUT)))
-    run_closed_loop(P, PP, PS0, u, out, fb, np.zeros((n, N_METRICS)))
+    core, plant = recorded_columns()
+    out_at, fb_at = record_offsets(core, [FEEDBACK_OUT.index(c) for c in plant])
+    buf = _record_buffer(((len(core) + len(plant)), n, T))
+    out, fb = buf[:len(core)], buf[len(core):]
+    run_closed_loop_recording(P, PP, PS0, u, out_at, out, fb_at, fb, parallel)
+    # (frames, configs) views whose transposes are each configuration's contiguous series
     table = {name: np.asarray(inputs[name]) for name in INPUT_COLUMNS}
-    table.update({name: out[:, :, c].T for c, name in enumerate(OUTPUT_NAMES)})
-    table.update({name: fb[:, :, c].T for c, name in enumerate(FEEDBACK_OUT)})
+    table.update({name: out[j].T for j, name in enumerate(core)})
+    table.update({name: fb[j].T for j, name in enumerate(plant)})
     got = run_metrics(table, dt_s, limits)
-    values = {m: np.broadcast_to(np.asarray(got[m]), (n,)) for m in metrics}
+    values = {m: np.broadcast_to(np.array(got[m]), (n,)) for m in metrics}  # copies: none may view the buffer
     traces = {}
     if want_traces:
         filt = table["accel_filt_g"].T

@@ -8,7 +8,9 @@ AVX-512 this module passes numba the host's own features plus
 ``-prefer-256-bit`` (``NUMBA_CPU_FEATURES``). It applies to every numba
 function the process compiles. Nothing changes where the user has chosen
 ``NUMBA_CPU_NAME`` or ``NUMBA_CPU_FEATURES``, or set
-``FLIGHTSIM_VECTOR_BITS=256``. A frame computes the same bits at either width
+``FLIGHTSIM_VECTOR_BITS=256`` (which ``flightsim.fly`` sets by default: a flight
+runs a few configurations among scalar code, where 512-bit instructions cost
+clock speed and gain nothing). A frame computes the same bits at either width
 (lane-wise IEEE arithmetic, no fast-math); the tests compare the JIT's frames
 with those of the drivers compiled at install for generic x86-64.
 

@@ -50,3 +50,11 @@ def test_numba_imported_first_still_takes_the_setting():
     out = subprocess.run([sys.executable, "-c", probe], env=base, capture_output=True, text=True, check=True).stdout
     env_value, numba_value = json.loads(out.splitlines()[-1])
     assert numba_value == env_value
+
+
+def test_a_flight_keeps_numbas_default_width():
+    probe = "import flightsim.fly.loop\n" + PROBE
+    base = {k: v for k, v in os.environ.items()
+            if k not in ("NUMBA_CPU_NAME", "NUMBA_CPU_FEATURES", "FLIGHTSIM_VECTOR_BITS")}
+    out = subprocess.run([sys.executable, "-c", probe], env=base, capture_output=True, text=True, check=True).stdout
+    assert json.loads(out.splitlines()[-1]) == [None, None]

@@ -66,12 +66,18 @@ def compile_params(cfg: CueingConfig, dt_s: float) -> np.ndarray:
     sl = cfg.softlimit
     v.update(tab_pitch_up=table_params(sl.pitch_up), tab_pitch_down=table_params(sl.pitch_down),
              tab_roll=table_params(sl.roll), tab_yaw=table_params(sl.yaw))
+    assert v.keys() == _SLOT_NAMES, f"compile_params and the layout differ in {sorted(v.keys() ^ _SLOT_NAMES)}"
     p = np.zeros(N_PARAMS)
-    for name, size, _ in CORE_PARAMS.slots:
-        r = CORE_PARAMS.row[name]
-        p[r:r + size] = v.pop(name)
-    assert not v, f"compile_params sets slots the layout lacks: {sorted(v)}"
+    p[_SCALAR_ROWS] = [v[name] for name in _SCALAR_NAMES]  # one assignment: ~1 us each saved on 60 slots
+    for name, r, size in _ARRAY_SLOTS:
+        p[r:r + size] = v[name]
     return p
+
+
+_SLOT_NAMES = {name for name, _, _ in CORE_PARAMS.slots}
+_SCALAR_NAMES = [name for name, size, _ in CORE_PARAMS.slots if size == 1]
+_SCALAR_ROWS = np.array([CORE_PARAMS.row[name] for name in _SCALAR_NAMES], dtype=np.intp)
+_ARRAY_SLOTS = [(name, CORE_PARAMS.row[name], size) for name, size, _ in CORE_PARAMS.slots if size > 1]
 
 
 def washout_sos(order: int, tau_s: float, zeta: float, wb_rad_s: float, dt_s: float) -> np.ndarray:

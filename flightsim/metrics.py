@@ -263,6 +263,16 @@ def fidelity_region(gain, phase_deg, coherence=None):
 # ------------------------------------------------------------------ perception
 
 
+def otolith_filter(dt_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """(b, a), a[0] = 1, of :func:`otolith`'s filter at frame time ``dt_s`` (``scipy.signal.bilinear``)."""
+    from scipy import signal
+
+    b_s = [OTOLITH_K * OTOLITH_TAU_A_S, OTOLITH_K]
+    a_s = [OTOLITH_TAU_L_S * OTOLITH_TAU_S_S, OTOLITH_TAU_L_S + OTOLITH_TAU_S_S, 1.0]
+    b, a = signal.bilinear(b_s, a_s, fs=1.0 / dt_s)
+    return b / a[0], a / a[0]
+
+
 def otolith(f, dt_s: float) -> np.ndarray:
     """Perceived specific force: Young & Meiry's otolith model (1968),
 
@@ -276,9 +286,7 @@ def otolith(f, dt_s: float) -> np.ndarray:
     """
     from scipy import signal
 
-    b_s = [OTOLITH_K * OTOLITH_TAU_A_S, OTOLITH_K]
-    a_s = [OTOLITH_TAU_L_S * OTOLITH_TAU_S_S, OTOLITH_TAU_L_S + OTOLITH_TAU_S_S, 1.0]
-    b, a = signal.bilinear(b_s, a_s, fs=1.0 / dt_s)
+    b, a = otolith_filter(dt_s)
     ff = _cols(f)
     zi = signal.lfilter_zi(b, a)[None, :] * ff[:, :1]
     out, _ = signal.lfilter(b, a, ff, axis=-1, zi=zi)
@@ -401,15 +409,9 @@ def _at_or_beyond(a, lo, hi) -> np.ndarray | None:
     return (a <= lo) | (a >= hi)
 
 
-def limit_time_frac(table: Mapping[str, np.ndarray], limits: Limits | None = None):
-    """Share of frames in which any axis sits at a command clamp or a travel stop:
-    any of theta/phi/psi_cmd_deg at its clamp (the core's [min, max] or +-max),
-    |pitch/roll/yaw_cmd_v| at the volt limit, or a measured angle
-    theta/phi/psi_meas_deg on the plant's stop (the plant holds it exactly there).
-    Columns that the table lacks (open loop: no measured angles) are skipped."""
-    L = limits or Limits()
-    hit = None
-    tests = (
+def _limit_tests(L: Limits) -> tuple:
+    """(column, low, high) of each clamp and stop :func:`limit_time_frac` tests."""
+    return (
         ("theta_cmd_deg", L.pitch_cmd_min_deg, L.pitch_cmd_max_deg),
         ("phi_cmd_deg", -np.asarray(L.roll_cmd_max_deg), L.roll_cmd_max_deg),
         ("psi_cmd_deg", -np.asarray(L.yaw_cmd_max_deg), L.yaw_cmd_max_deg),
@@ -420,6 +422,17 @@ def limit_time_frac(table: Mapping[str, np.ndarray], limits: Limits | None = Non
         ("phi_meas_deg", L.roll_travel_min_deg, L.roll_travel_max_deg),
         ("psi_meas_deg", L.yaw_travel_min_deg, L.yaw_travel_max_deg),
     )
+
+
+def limit_time_frac(table: Mapping[str, np.ndarray], limits: Limits | None = None):
+    """Share of frames in which any axis sits at a command clamp or a travel stop:
+    any of theta/phi/psi_cmd_deg at its clamp (the core's [min, max] or +-max),
+    |pitch/roll/yaw_cmd_v| at the volt limit, or a measured angle
+    theta/phi/psi_meas_deg on the plant's stop (the plant holds it exactly there).
+    Columns that the table lacks (open loop: no measured angles) are skipped."""
+    L = limits or Limits()
+    hit = None
+    tests = _limit_tests(L)
     shape_from, rows, n_frames = None, 1, 0
     for name, lo, hi in tests:
         if name not in table:
@@ -460,7 +473,8 @@ def _contiguous(a) -> np.ndarray:
     return a if a.ndim == 1 else np.ascontiguousarray(a.T).T
 
 
-def run_metrics(table: Mapping[str, np.ndarray], dt_s: float, limits: Limits | None = None) -> dict:
+def run_metrics(table: Mapping[str, np.ndarray], dt_s: float, limits: Limits | None = None,
+                compiled: bool = False) -> dict:
     """Every column of ``METRIC_NAMES`` for the runs in ``table``.
 
     ``table`` maps frame-table column names (``az_fps2``; ``az_cab_fps2``,
@@ -472,35 +486,39 @@ def run_metrics(table: Mapping[str, np.ndarray], dt_s: float, limits: Limits | N
     truth ``az_cab_fps2`` (an open-loop replay) the cab-based metrics are nan
     and ``fidelity`` is ``""``; without measured angles the pitch metrics use
     the commanded pitch.
+
+    ``compiled``: the per-configuration sums, correlations and counts by
+    ``flightsim.batch_metrics`` (numba, one pass per configuration, all cores;
+    loads the JIT) when the table is a closed-loop batch with every column of
+    ``COLUMNS_READ`` and a shared aircraft input, else numpy; both give the
+    same metrics to rounding.
     """
     L = limits or Limits()
     # each column into time-contiguous rows (a copy only for another layout, such as the
     # (configs, frames, columns) output of run_closed_loop: every later pass would pay for its stride)
     table = {k: _contiguous(v) for k, v in table.items() if k in COLUMNS_READ}
     sc1 = np.asarray(L.sc1, dtype=np.float64)
-    x = np.asarray(table["az_fps2"], dtype=np.float64) + G_FPS2
-    cmd = np.asarray(table["azhf_fps2"], dtype=np.float64)
-    meas = G_FPS2 * np.asarray(table["accel_filt_g"], dtype=np.float64)
+    x = table["az_fps2"] + G_FPS2
+    cmd, meas = table["azhf_fps2"], G_FPS2 * table["accel_filt_g"]
     pitch = table["theta_meas_deg"] if "theta_meas_deg" in table else table["theta_cmd_deg"]
+    closed = "az_cab_fps2" in table
+    y = table["az_cab_fps2"] + G_FPS2 if closed else None
+    if compiled and closed and x.ndim == 1 and all(np.ndim(table.get(c)) == 2 for c in COLUMNS_READ[1:]):
+        red = _compiled_reductions(table, x, dt_s, L)
+    else:
+        red = _reductions(table, x, y, cmd, meas, pitch, dt_s, L)
     r = {}
-    if "az_cab_fps2" in table:
-        y = np.asarray(table["az_cab_fps2"], dtype=np.float64) + G_FPS2
-        # x/Sc1 against y: r is scale-free, the gain Sc1 times that of y on x (each centred once)
-        xc, yc = _centred(x), _centred(y)
-        sxy, sxx, syy = _moments(xc, yc)
+    if closed:
+        sxy, sxx, syy = red["sxy"], red["sxx"], red["syy"]
+        # x/Sc1 against y: r is scale-free, the gain Sc1 times that of y on x
         per_config = (x, y) if sc1.size == 1 else (x, y, sc1[None, :])  # one Sc1 each: an array even for 1-D signals
         r["corr_az"] = _out(_ratio(sxy, np.sqrt(sxx * syy)) * np.ones(sc1.shape), *per_config)
         r["gain_az"] = _out(sc1 * _ratio(sxy, sxx), *per_config)
-        r["lag_az_ms"] = _out(_lag_ms(xc, yc, dt_s), x, y)
         gain, phase, coh = frequency_response(x, y, dt_s)
-        fa, fc = x * M_PER_FT, y * M_PER_FT
         r["gain_1rad"], r["phase_1rad_deg"], r["coherence_1rad"] = gain, phase, coh
         r["fidelity"] = fidelity_region(gain, phase, coh)
-        e = _perceived_error(fa, fc, dt_s)  # both perceived-motion metrics from one filtering
-        r["perceived_err_rms"] = _out(_rms(e), fa, fc)
-        r["perceived_exceed_frac"] = _out(_share_above(np.abs(e), PERCEPTION_THRESHOLD_MPS2), fa, fc)
-        r["false_cue_frac"] = false_cue_frac(fa, fc)
-        r["jerk_rms"] = jerk_rms(fc, dt_s)
+        for name in ("lag_az_ms", "perceived_err_rms", "perceived_exceed_frac", "false_cue_frac", "jerk_rms"):
+            r[name] = _out(red[name], x, y)
     else:
         n = None if cmd.ndim == 1 else cmd.shape[1]
         nan = float("nan") if n is None else np.full(n, np.nan)
@@ -508,13 +526,64 @@ def run_metrics(table: Mapping[str, np.ndarray], dt_s: float, limits: Limits | N
                      "perceived_err_rms", "perceived_exceed_frac", "false_cue_frac", "jerk_rms"):
             r[name] = nan
         r["fidelity"] = "" if n is None else np.full(n, "", dtype="<U6")
-    cc, mc = _centred(cmd), _centred(meas)
-    scm, scc, smm = _moments(cc, mc)
+    scm, scc, smm = red["scm"], red["scc"], red["smm"]
     r["corr_cmd_meas"] = _out(_ratio(scm, np.sqrt(scc * smm)), cmd, meas)
     r["gain_cmd_meas"] = _out(_ratio(scm, scc), cmd, meas)
-    r["lag_cmd_meas_ms"] = _out(_lag_ms(cc, mc, dt_s), cmd, meas)
+    r["lag_cmd_meas_ms"] = _out(red["lag_cmd_meas_ms"], cmd, meas)
     r["meas_over_cmd"] = _out(np.sqrt(_ratio(smm, scc)), cmd, meas)
-    r["limit_time_frac"] = limit_time_frac(table, L)
-    r["max_pitch_deg"] = max_abs(pitch)
-    r["end_pitch_deg"] = end_value(pitch)
+    r["limit_time_frac"] = red["limit_time_frac"]
+    r["max_pitch_deg"] = _out(red["max_pitch_deg"], pitch)
+    r["end_pitch_deg"] = _out(red["end_pitch_deg"], pitch)
     return {name: r[name] for name in METRIC_NAMES}
+
+
+def _reductions(table, x, y, cmd, meas, pitch, dt_s: float, L: Limits) -> dict:
+    """:func:`run_metrics`' per-row sums, lags, perceived-error and share metrics in numpy ((rows,) arrays)."""
+    red = {}
+    if y is not None:
+        xc, yc = _centred(x), _centred(y)  # each centred once
+        red["sxy"], red["sxx"], red["syy"] = _moments(xc, yc)
+        red["lag_az_ms"] = _lag_ms(xc, yc, dt_s)
+        fa, fc = x * M_PER_FT, y * M_PER_FT
+        e = _perceived_error(fa, fc, dt_s)  # both perceived-motion metrics from one filtering
+        red["perceived_err_rms"] = _rms(e)
+        red["perceived_exceed_frac"] = _share_above(np.abs(e), PERCEPTION_THRESHOLD_MPS2)
+        red["false_cue_frac"] = false_cue_frac(fa, fc)
+        red["jerk_rms"] = jerk_rms(fc, dt_s)
+    cc, mc = _centred(cmd), _centred(meas)
+    red["scm"], red["scc"], red["smm"] = _moments(cc, mc)
+    red["lag_cmd_meas_ms"] = _lag_ms(cc, mc, dt_s)
+    red["limit_time_frac"] = limit_time_frac(table, L)
+    red["max_pitch_deg"] = np.abs(_cols(pitch)).max(axis=-1)
+    red["end_pitch_deg"] = _cols(pitch)[:, -1].copy()
+    return red
+
+
+def _compiled_reductions(table, x, dt_s: float, L: Limits) -> dict:
+    """:func:`_reductions` by ``flightsim.batch_metrics`` (a closed-loop batch, every column present)."""
+    from scipy import signal
+
+    from flightsim import batch_metrics as B
+
+    rows = {k: _cols(v) for k, v in table.items()}
+    n, t_n = rows["az_cab_fps2"].shape
+    tests = _limit_tests(L)
+    lo = np.empty((len(tests), n))
+    hi = np.empty_like(lo)
+    for q, (_, low, high) in enumerate(tests):
+        lo[q], hi[q] = low, high
+    b, a = otolith_filter(dt_s)
+    m = max(1, min(int(round(MAX_LAG_S / dt_s)), t_n - 1))
+    got, sxx = B.reductions(x, rows["az_cab_fps2"], rows["azhf_fps2"], rows["accel_filt_g"],
+                            [rows[c] for c, _, _ in tests], lo, hi, rows["theta_meas_deg"], ft_to_m=M_PER_FT,
+                            threshold_mps2=PERCEPTION_THRESHOLD_MPS2, b=b, a=a, zi=signal.lfilter_zi(b, a),
+                            max_lag_frames=m, dt_s=dt_s)
+    col = {name: got[:, j] for j, name in enumerate(B.REDUCTIONS)}
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return {"sxy": col["sxy"], "sxx": sxx, "syy": col["syy"], "lag_az_ms": col["lag_az_ms"],
+                "perceived_err_rms": np.sqrt(col["perceived_ss"] / t_n),
+                "perceived_exceed_frac": col["perceived_exceed"] / t_n, "false_cue_frac": col["false_cues"] / t_n,
+                "jerk_rms": np.sqrt(col["jerk_ss"] / (t_n - 1)) / dt_s,
+                "scm": col["scm"], "scc": col["scc"], "smm": col["smm"], "lag_cmd_meas_ms": col["lag_cmd_meas_ms"],
+                "limit_time_frac": col["limit_frames"] / t_n, "max_pitch_deg": col["max_abs_pitch_deg"],
+                "end_pitch_deg": col["end_pitch_deg"]}

@@ -224,7 +224,7 @@ def run_block(P, PP, PS0, inputs: dict, dt_s: float, metrics, limits, want_trace
     table = {name: np.asarray(inputs[name]) for name in INPUT_COLUMNS}
     table.update({name: out[j].T for j, name in enumerate(core)})
     table.update({name: fb[j].T for j, name in enumerate(plant)})
-    got = run_metrics(table, dt_s, limits)
+    got = run_metrics(table, dt_s, limits, compiled=True)
     values = {m: np.broadcast_to(np.array(got[m]), (n,)) for m in metrics}  # copies: none may view the buffer
     traces = {}
     if want_traces:

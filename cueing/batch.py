@@ -281,70 +281,105 @@ time-contiguous rows cost about as much as the frame itself (1.3 ms of 3.4 per c
 
 
 @nb.njit(**KERNEL)
-def _record_flush(stage, out, fb, n_out, i0, n, k0, count):
-    """Frames k0 .. k0 + count - 1 of ``stage`` (column, lane, frame) into rows i0 .. of out and fb."""
-    for j in range(stage.shape[0]):
+def _record_stage(w, at, stage, j0, q, n):
+    """Lanes 0 .. n - 1 of the workspace slots ``at`` into ``stage[j0 + j, q]`` (contiguous copies:
+    slices, so the indices are plain and the copy vectorises)."""
+    for j in range(at.shape[0]):
+        src, dst = w[at[j]:at[j] + n], stage[j0 + j, q]
         for i in range(n):
-            if j < n_out:
-                for q in range(count):
-                    out[j, i0 + i, k0 + q] = stage[j, i, q]
-            else:
-                for q in range(count):
-                    fb[j - n_out, i0 + i, k0 + q] = stage[j, i, q]
+            dst[i] = src[i]
 
 
 @nb.njit(**KERNEL)
-def _closed_loop_record_block(P_rows, PP, S_rows, PS, Y, inputs, out_at, out, fb_at, fb, i0, n):
+def _record_flush(stage, out, fb, n_out, i0, n, k0, count):
+    """Frames k0 .. k0 + count - 1 of ``stage`` (column, frame, lane) into rows i0 .. of out and fb:
+    each configuration's run of ``count`` frames one contiguous write."""
+    for j in range(stage.shape[0]):
+        dest = out[j] if j < n_out else fb[j - n_out]
+        for i in range(n):
+            run = dest[i0 + i, k0:k0 + count]
+            for q in range(count):
+                run[q] = stage[j, q, i]
+
+
+@nb.njit(**KERNEL)
+def _bounds_hit(w, at, lo, hi, b0, i0, n, hit):
+    """hit[i] |= any workspace slot ``at[j]`` of lane i at or beyond [lo, hi][b0 + j, i0 + i]."""
+    for j in range(at.shape[0]):
+        v, low, high = w[at[j]:at[j] + n], lo[b0 + j, i0:i0 + n], hi[b0 + j, i0:i0 + n]
+        for i in range(n):
+            hit[i] |= (v[i] <= low[i]) | (v[i] >= high[i])
+
+
+@nb.njit(**KERNEL)
+def _closed_loop_record_block(P_rows, PP, S_rows, PS, Y, inputs, out_at, out, fb_at, fb, lim_out_at, lim_fb_at,
+                              lo, hi, frames_at_bounds, i0, n):
     """``_closed_loop_block`` of a whole history (k0 = 0) recording only the workspace slots
     ``out_at`` (after each frame: core outputs) into ``out[j, i0 + i, k]`` and ``fb_at``
     (before it: the sensors the frame reads) into ``fb[j, i0 + i, k]``, staged
-    ``RECORD_FRAMES`` frames at a time; the fidelity sums and final states stay in the workspace."""
+    ``RECORD_FRAMES`` frames at a time, and counting into ``frames_at_bounds[i0 + i]`` the
+    frames in which any slot of ``lim_out_at`` (after the frame) or ``lim_fb_at`` (before it)
+    is at or beyond its bounds (rows of lo/hi: those of lim_out_at, then those of lim_fb_at);
+    the fidelity sums and final states stay in the workspace."""
     w = new_block()
     core_load(w, P_rows, S_rows, i0, n)
     for i in range(n):
         plant_output(PP[i0 + i] if PP.shape[0] > 1 else PP[0], PS[i0 + i], 0, Y[i0 + i])
     nmax, noisy = plant_block_load(w, PP, PS, i0, n)
     _plant_outputs_load(w, Y, i0, n)
-    n_out = out_at.shape[0]
-    stage = np.empty((n_out + fb_at.shape[0], LANES, RECORD_FRAMES))
+    n_out, n_lim_out = out_at.shape[0], lim_out_at.shape[0]
+    stage = np.empty((n_out + fb_at.shape[0], RECORD_FRAMES, LANES))
+    hit = np.zeros(LANES, dtype=np.bool_)
+    counts = frames_at_bounds[i0:i0 + n]
+    bounded = n_lim_out + lim_fb_at.shape[0] > 0
     t = inputs.shape[0]
     for kk in range(t):
         q = kk % RECORD_FRAMES
-        for j in range(fb_at.shape[0]):
-            a = fb_at[j]
-            for i in range(n):
-                stage[n_out + j, i, q] = w[a + i]
+        _record_stage(w, fb_at, stage, n_out, q, n)
+        if bounded:
+            hit[:] = False
+            _bounds_hit(w, lim_fb_at, lo, hi, n_lim_out, i0, n, hit)
         _loop_frame(w, n, inputs[kk], kk, nmax, noisy)
-        for j in range(n_out):
-            a = out_at[j]
+        _record_stage(w, out_at, stage, 0, q, n)
+        if bounded:
+            _bounds_hit(w, lim_out_at, lo, hi, 0, i0, n, hit)
             for i in range(n):
-                stage[j, i, q] = w[a + i]
+                counts[i] += 1.0 if hit[i] else 0.0
         if q == RECORD_FRAMES - 1 or kk == t - 1:
             _record_flush(stage, out, fb, n_out, i0, n, kk - q, q + 1)
 
 
 @nb.njit(parallel=True, nogil=True, **KERNEL)
-def _closed_loop_record_par(P_rows, PP, S_rows, PS, Y, inputs, out_at, out, fb_at, fb):
+def _closed_loop_record_par(P_rows, PP, S_rows, PS, Y, inputs, out_at, out, fb_at, fb, lim_out_at, lim_fb_at, lo, hi,
+                            frames_at_bounds):
     n = P_rows.shape[0]
     for b in nb.prange((n + LANES - 1) // LANES):
-        _closed_loop_record_block(P_rows, PP, S_rows, PS, Y, inputs, out_at, out, fb_at, fb, b * LANES,
-                                  min(LANES, n - b * LANES))
+        _closed_loop_record_block(P_rows, PP, S_rows, PS, Y, inputs, out_at, out, fb_at, fb, lim_out_at, lim_fb_at,
+                                  lo, hi, frames_at_bounds, b * LANES, min(LANES, n - b * LANES))
 
 
 @nb.njit(nogil=True, **KERNEL)
-def _closed_loop_record_ser(P_rows, PP, S_rows, PS, Y, inputs, out_at, out, fb_at, fb):
+def _closed_loop_record_ser(P_rows, PP, S_rows, PS, Y, inputs, out_at, out, fb_at, fb, lim_out_at, lim_fb_at, lo, hi,
+                            frames_at_bounds):
     n = P_rows.shape[0]
     for b in range((n + LANES - 1) // LANES):
-        _closed_loop_record_block(P_rows, PP, S_rows, PS, Y, inputs, out_at, out, fb_at, fb, b * LANES,
-                                  min(LANES, n - b * LANES))
+        _closed_loop_record_block(P_rows, PP, S_rows, PS, Y, inputs, out_at, out, fb_at, fb, lim_out_at, lim_fb_at,
+                                  lo, hi, frames_at_bounds, b * LANES, min(LANES, n - b * LANES))
 
 
-def run_closed_loop_recording(P, PP, PS0, inputs, out_at, out, fb_at, fb, parallel=None):
+def run_closed_loop_recording(P, PP, PS0, inputs, out_at, out, fb_at, fb, parallel=None, bounds=None):
     """:func:`run_closed_loop` of a whole history recording chosen columns only, time-contiguous:
     ``out`` (len(out_at), N, T) the core outputs at workspace offsets ``out_at``, ``fb``
     (len(fb_at), N, T) the plant outputs at ``fb_at`` (:func:`record_offsets`), each
     bit-identical to that column of run_closed_loop's ``out``/``fb``: only the columns asked
     for are written, each configuration's column contiguous in time (what ``flightsim.metrics`` reads).
+
+    ``bounds``: optionally ``(lim_out_at, lim_fb_at, lo, hi, frames_at_bounds)``, offsets of
+    further core and plant outputs (not recorded), their bounds lo/hi (one row per offset,
+    core ones first; one column per configuration) and an (N,) float64 array that receives
+    each configuration's count of frames in which any of them is at or beyond a bound (the
+    columns as ``out``/``fb`` would hold them; ``limit_time_frac`` without recording them).
+
     ``parallel``: None decides by size (as the other drivers) and runs serially when numba has
     one thread (a sweep's worker process), False runs on this thread alone. Both release the
     GIL: threads of one process run blocks side by side (serially each: numba's default
@@ -352,7 +387,16 @@ def run_closed_loop_recording(P, PP, PS0, inputs, out_at, out, fb_at, fb, parall
     n, t = P.shape[0], inputs.shape[0]
     if out.shape != (out_at.shape[0], n, t) or fb.shape != (fb_at.shape[0], n, t):
         raise ValueError("run_closed_loop_recording: out/fb must be (columns, configurations, frames)")
+    if bounds is None:
+        none = np.zeros(0, dtype=np.int64)
+        bounds = (none, none, np.zeros((0, n)), np.zeros((0, n)), np.zeros(n))
+    lim_out_at, lim_fb_at, lo, hi, frames_at_bounds = bounds
+    m = lim_out_at.shape[0] + lim_fb_at.shape[0]
+    if lo.shape != (m, n) or hi.shape != (m, n) or frames_at_bounds.shape != (n,):
+        raise ValueError("run_closed_loop_recording: bounds must be (offsets, offsets, lo, hi) with lo/hi "
+                         "(offsets, configurations) and a count per configuration")
+    frames_at_bounds[:] = 0.0
     S, PS, Y = closed_loop_state(n, PS0)
     par = (_parallel(n, t) and nb.get_num_threads() > 1) if parallel is None else parallel
     drive = _closed_loop_record_par if par else _closed_loop_record_ser
-    drive(P, PP, S, PS, Y, inputs, out_at, out, fb_at, fb)
+    drive(P, PP, S, PS, Y, inputs, out_at, out, fb_at, fb, lim_out_at, lim_fb_at, lo, hi, frames_at_bounds)

@@ -16,8 +16,11 @@ in parallel, ``prange``; the GIL released) and returns the same reductions:
   filter of ``metrics.otolith`` as a transposed direct-form II recursion, the
   form ``scipy.signal.lfilter`` runs, started at ``lfilter_zi`` times the first
   sample): sum e^2 and the count of |e| above the threshold;
-* the false-cue count, the jerk sum of squares, the count of frames with any
-  axis at a clamp or stop, max |pitch| and the last pitch.
+* the false-cue count, the jerk sum of squares, max |pitch| and the last pitch.
+
+(The count of frames at a clamp or stop is the recording driver's:
+``cueing.batch.run_closed_loop_recording(bounds=...)``, so a sweep records
+four columns instead of thirteen.)
 
 The correlations are summed directly, with the lag innermost (it vectorises
 without reassociating a sum): 2 m + 1 products per frame, which at
@@ -36,11 +39,11 @@ import numpy as np
 from cueing.constants import G_FPS2
 
 REDUCTIONS = ("sxy", "syy", "lag_az_ms", "perceived_ss", "perceived_exceed", "false_cues", "jerk_ss",
-              "scm", "scc", "smm", "lag_cmd_meas_ms", "limit_frames", "max_abs_pitch_deg", "end_pitch_deg")
+              "scm", "scc", "smm", "lag_cmd_meas_ms", "max_abs_pitch_deg", "end_pitch_deg")
 """Columns of :func:`reductions`' result, in order (sums and counts over each configuration's frames)."""
 
 _R = {name: j for j, name in enumerate(REDUCTIONS)}
-SXY, SYY, LAG_AZ, E_SS, E_EXCEED, FALSE, JERK_SS, SCM, SCC, SMM, LAG_CM, LIMIT, MAX_PITCH, END_PITCH = (
+SXY, SYY, LAG_AZ, E_SS, E_EXCEED, FALSE, JERK_SS, SCM, SCC, SMM, LAG_CM, MAX_PITCH, END_PITCH = (
     _R[name] for name in REDUCTIONS)
 
 
@@ -83,9 +86,8 @@ def _peak_lag_ms(xc, ypad, c, m, dt_s, flat):
 
 
 @nb.njit(parallel=True, cache=True, nogil=True, error_model="numpy")
-def _reduce(x, xc, sxx, cab, cmd, accel_filt_g, limit_cols, lo, hi, pitch, ft_to_m, th_mps2, b, a, zi, m, dt_s, out):
+def _reduce(x, xc, sxx, cab, cmd, accel_filt_g, pitch, ft_to_m, th_mps2, b, a, zi, m, dt_s, out):
     n, t_n = cab.shape
-    n_lim = lo.shape[0]
     for i in nb.prange(n):
         ypad = np.zeros(t_n + 2 * m)  # centred cab, m zeros either side: ypad[t + m] = yc[t]
         mpad = np.zeros(t_n + 2 * m)  # centred measured, likewise
@@ -99,7 +101,7 @@ def _reduce(x, xc, sxx, cab, cmd, accel_filt_g, limit_cols, lo, hi, pitch, ft_to
         ybar, cbar, mbar = ys / t_n, cs / t_n, ms / t_n
         sxy = syy = scm = scc = smm = 0.0
         e_ss = jerk_ss = 0.0
-        n_exceed = n_false = n_limit = 0
+        n_exceed = n_false = 0
         d0 = x[0] * ft_to_m - (cab[i, 0] + G_FPS2) * ft_to_m
         z0, z1 = zi[0] * d0, zi[1] * d0
         fc_prev = 0.0
@@ -131,11 +133,6 @@ def _reduce(x, xc, sxx, cab, cmd, accel_filt_g, limit_cols, lo, hi, pitch, ft_to
                 dj = fc - fc_prev
                 jerk_ss += dj * dj
             fc_prev = fc
-            for q in range(n_lim):
-                v = limit_cols[q][i, t]
-                if v <= lo[q, i] or v >= hi[q, i]:
-                    n_limit += 1
-                    break
             p = abs(pitch[i, t])
             if np.isnan(p):
                 big_nan = True  # np.max propagates a nan
@@ -145,30 +142,27 @@ def _reduce(x, xc, sxx, cab, cmd, accel_filt_g, limit_cols, lo, hi, pitch, ft_to
         out[i, LAG_AZ] = _peak_lag_ms(xc, ypad, c, m, dt_s, sxx * syy == 0.0)
         out[i, LAG_CM] = _peak_lag_ms(cc, mpad, c, m, dt_s, scc * smm == 0.0)
         out[i, E_SS], out[i, E_EXCEED], out[i, FALSE] = e_ss, n_exceed, n_false
-        out[i, JERK_SS], out[i, LIMIT] = jerk_ss, n_limit
+        out[i, JERK_SS] = jerk_ss
         out[i, MAX_PITCH], out[i, END_PITCH] = np.nan if big_nan else big, pitch[i, t_n - 1]
 
 
-def reductions(x, cab, cmd, accel_filt_g, limit_cols, lo, hi, pitch, *, ft_to_m: float, threshold_mps2: float,
+def reductions(x, cab, cmd, accel_filt_g, pitch, *, ft_to_m: float, threshold_mps2: float,
                b, a, zi, max_lag_frames: int, dt_s: float) -> tuple[np.ndarray, float]:
     """(n_configs, len(REDUCTIONS)) reductions and S_xx.
 
     ``x`` (frames,) the shared aircraft specific force az + g (ft/s^2); ``cab``
-    (az_cab_fps2), ``cmd`` (azhf_fps2), ``accel_filt_g``, ``pitch`` and each of
-    ``limit_cols`` (the columns ``limit_time_frac`` tests) (configs, frames) rows
-    contiguous in time; ``lo``/``hi`` (len(limit_cols), configs) each column's
-    bounds (a value at or beyond one counts); ``b``, ``a``, ``zi`` the otolith
+    (az_cab_fps2), ``cmd`` (azhf_fps2), ``accel_filt_g`` and ``pitch``
+    (theta_meas_deg) (configs, frames) rows contiguous in time; ``b``, ``a``, ``zi`` the otolith
     filter and its unit-step initial state; correlations within
     +-``max_lag_frames``.
     """
-    rows = (cab, cmd, accel_filt_g, pitch) + tuple(limit_cols)
+    rows = (cab, cmd, accel_filt_g, pitch)
     if any(r.ndim != 2 or r.shape != cab.shape or not r.flags.c_contiguous for r in rows):
         raise ValueError("reductions: every row block must be (configs, frames), C-contiguous, of one shape")
     x = np.ascontiguousarray(x, dtype=np.float64)
     xc = x - x.mean()
     sxx = float(xc @ xc)
     out = np.empty((cab.shape[0], len(REDUCTIONS)))
-    _reduce(x, xc, sxx, cab, cmd, accel_filt_g, tuple(limit_cols), np.ascontiguousarray(lo, dtype=np.float64),
-            np.ascontiguousarray(hi, dtype=np.float64), pitch, ft_to_m, threshold_mps2, np.asarray(b, np.float64),
+    _reduce(x, xc, sxx, cab, cmd, accel_filt_g, pitch, ft_to_m, threshold_mps2, np.asarray(b, np.float64),
             np.asarray(a, np.float64), np.asarray(zi, np.float64), int(max_lag_frames), dt_s, out)
     return out, sxx

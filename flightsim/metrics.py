@@ -424,6 +424,16 @@ def _limit_tests(L: Limits) -> tuple:
     )
 
 
+def limit_bounds(limits: Limits, n: int) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:
+    """The columns :func:`limit_time_frac` tests and their bounds as (columns, n) arrays lo and hi
+    (a value at or beyond one counts), for ``n`` runs."""
+    tests = _limit_tests(limits)
+    lo, hi = np.empty((len(tests), n)), np.empty((len(tests), n))
+    for q, (_, low, high) in enumerate(tests):
+        lo[q], hi[q] = low, high
+    return tuple(name for name, _, _ in tests), lo, hi
+
+
 def limit_time_frac(table: Mapping[str, np.ndarray], limits: Limits | None = None):
     """Share of frames in which any axis sits at a command clamp or a travel stop:
     any of theta/phi/psi_cmd_deg at its clamp (the core's [min, max] or +-max),
@@ -462,9 +472,13 @@ def end_value(a):
 # ------------------------------------------------------------------ all of them
 
 
-COLUMNS_READ = ("az_fps2", "az_cab_fps2", "azhf_fps2", "accel_filt_g", "theta_cmd_deg", "phi_cmd_deg", "psi_cmd_deg",
-         "pitch_cmd_v", "roll_cmd_v", "yaw_cmd_v", "theta_meas_deg", "phi_meas_deg", "psi_meas_deg")
-"""The frame-table columns :func:`run_metrics` reads (a sweep records only these)."""
+SERIES_READ = ("az_fps2", "az_cab_fps2", "azhf_fps2", "accel_filt_g", "theta_meas_deg")
+"""The columns whose series :func:`run_metrics` reads in closed loop beside the clamp and stop
+columns of :func:`limit_time_frac` (a sweep records only these and counts the frames at a bound)."""
+
+COLUMNS_READ = SERIES_READ + ("theta_cmd_deg", "phi_cmd_deg", "psi_cmd_deg", "pitch_cmd_v", "roll_cmd_v", "yaw_cmd_v",
+                              "phi_meas_deg", "psi_meas_deg")
+"""Every frame-table column :func:`run_metrics` reads."""
 
 
 def _contiguous(a) -> np.ndarray:
@@ -474,7 +488,7 @@ def _contiguous(a) -> np.ndarray:
 
 
 def run_metrics(table: Mapping[str, np.ndarray], dt_s: float, limits: Limits | None = None,
-                compiled: bool = False) -> dict:
+                compiled: bool = False, frames_at_limit=None) -> dict:
     """Every column of ``METRIC_NAMES`` for the runs in ``table``.
 
     ``table`` maps frame-table column names (``az_fps2``; ``az_cab_fps2``,
@@ -489,9 +503,12 @@ def run_metrics(table: Mapping[str, np.ndarray], dt_s: float, limits: Limits | N
 
     ``compiled``: the per-configuration sums, correlations and counts by
     ``flightsim.batch_metrics`` (numba, one pass per configuration, all cores;
-    loads the JIT) when the table is a closed-loop batch with every column of
-    ``COLUMNS_READ`` and a shared aircraft input, else numpy; both give the
-    same metrics to rounding.
+    loads the JIT) when the table is a closed-loop batch (every column of
+    ``SERIES_READ``, a shared aircraft input), else numpy; both give the same
+    metrics to rounding. ``frames_at_limit``: each run's count of frames at a
+    clamp or stop, as :func:`limit_time_frac` counts them (a sweep's recording
+    driver counts them: ``limit_bounds``), so the table needs only the columns
+    of ``SERIES_READ``.
     """
     L = limits or Limits()
     # each column into time-contiguous rows (a copy only for another layout, such as the
@@ -499,14 +516,18 @@ def run_metrics(table: Mapping[str, np.ndarray], dt_s: float, limits: Limits | N
     table = {k: _contiguous(v) for k, v in table.items() if k in COLUMNS_READ}
     sc1 = np.asarray(L.sc1, dtype=np.float64)
     x = table["az_fps2"] + G_FPS2
-    cmd, meas = table["azhf_fps2"], G_FPS2 * table["accel_filt_g"]
+    cmd, accel = table["azhf_fps2"], table["accel_filt_g"]
     pitch = table["theta_meas_deg"] if "theta_meas_deg" in table else table["theta_cmd_deg"]
     closed = "az_cab_fps2" in table
     y = table["az_cab_fps2"] + G_FPS2 if closed else None
-    if compiled and closed and x.ndim == 1 and all(np.ndim(table.get(c)) == 2 for c in COLUMNS_READ[1:]):
-        red = _compiled_reductions(table, x, dt_s, L)
+    if compiled and closed and x.ndim == 1 and all(np.ndim(table.get(c)) == 2 for c in SERIES_READ[1:]):
+        red = _compiled_reductions(table, x, dt_s)
     else:
-        red = _reductions(table, x, y, cmd, meas, pitch, dt_s, L)
+        red = _reductions(x, y, cmd, G_FPS2 * accel, pitch, dt_s)
+    if frames_at_limit is None:
+        r_limit = limit_time_frac(table, L)
+    else:
+        r_limit = _out(np.asarray(frames_at_limit, dtype=np.float64) / cmd.shape[0], pitch)
     r = {}
     if closed:
         sxy, sxx, syy = red["sxy"], red["sxx"], red["syy"]
@@ -527,17 +548,17 @@ def run_metrics(table: Mapping[str, np.ndarray], dt_s: float, limits: Limits | N
             r[name] = nan
         r["fidelity"] = "" if n is None else np.full(n, "", dtype="<U6")
     scm, scc, smm = red["scm"], red["scc"], red["smm"]
-    r["corr_cmd_meas"] = _out(_ratio(scm, np.sqrt(scc * smm)), cmd, meas)
-    r["gain_cmd_meas"] = _out(_ratio(scm, scc), cmd, meas)
-    r["lag_cmd_meas_ms"] = _out(red["lag_cmd_meas_ms"], cmd, meas)
-    r["meas_over_cmd"] = _out(np.sqrt(_ratio(smm, scc)), cmd, meas)
-    r["limit_time_frac"] = red["limit_time_frac"]
+    r["corr_cmd_meas"] = _out(_ratio(scm, np.sqrt(scc * smm)), cmd, accel)
+    r["gain_cmd_meas"] = _out(_ratio(scm, scc), cmd, accel)
+    r["lag_cmd_meas_ms"] = _out(red["lag_cmd_meas_ms"], cmd, accel)
+    r["meas_over_cmd"] = _out(np.sqrt(_ratio(smm, scc)), cmd, accel)
+    r["limit_time_frac"] = r_limit
     r["max_pitch_deg"] = _out(red["max_pitch_deg"], pitch)
     r["end_pitch_deg"] = _out(red["end_pitch_deg"], pitch)
     return {name: r[name] for name in METRIC_NAMES}
 
 
-def _reductions(table, x, y, cmd, meas, pitch, dt_s: float, L: Limits) -> dict:
+def _reductions(x, y, cmd, meas, pitch, dt_s: float) -> dict:
     """:func:`run_metrics`' per-row sums, lags, perceived-error and share metrics in numpy ((rows,) arrays)."""
     red = {}
     if y is not None:
@@ -553,29 +574,23 @@ def _reductions(table, x, y, cmd, meas, pitch, dt_s: float, L: Limits) -> dict:
     cc, mc = _centred(cmd), _centred(meas)
     red["scm"], red["scc"], red["smm"] = _moments(cc, mc)
     red["lag_cmd_meas_ms"] = _lag_ms(cc, mc, dt_s)
-    red["limit_time_frac"] = limit_time_frac(table, L)
     red["max_pitch_deg"] = np.abs(_cols(pitch)).max(axis=-1)
     red["end_pitch_deg"] = _cols(pitch)[:, -1].copy()
     return red
 
 
-def _compiled_reductions(table, x, dt_s: float, L: Limits) -> dict:
-    """:func:`_reductions` by ``flightsim.batch_metrics`` (a closed-loop batch, every column present)."""
+def _compiled_reductions(table, x, dt_s: float) -> dict:
+    """:func:`_reductions` by ``flightsim.batch_metrics`` (a closed-loop batch)."""
     from scipy import signal
 
     from flightsim import batch_metrics as B
 
     rows = {k: _cols(v) for k, v in table.items()}
-    n, t_n = rows["az_cab_fps2"].shape
-    tests = _limit_tests(L)
-    lo = np.empty((len(tests), n))
-    hi = np.empty_like(lo)
-    for q, (_, low, high) in enumerate(tests):
-        lo[q], hi[q] = low, high
+    t_n = rows["az_cab_fps2"].shape[1]
     b, a = otolith_filter(dt_s)
     m = max(1, min(int(round(MAX_LAG_S / dt_s)), t_n - 1))
     got, sxx = B.reductions(x, rows["az_cab_fps2"], rows["azhf_fps2"], rows["accel_filt_g"],
-                            [rows[c] for c, _, _ in tests], lo, hi, rows["theta_meas_deg"], ft_to_m=M_PER_FT,
+                            rows["theta_meas_deg"], ft_to_m=M_PER_FT,
                             threshold_mps2=PERCEPTION_THRESHOLD_MPS2, b=b, a=a, zi=signal.lfilter_zi(b, a),
                             max_lag_frames=m, dt_s=dt_s)
     col = {name: got[:, j] for j, name in enumerate(B.REDUCTIONS)}
@@ -585,5 +600,5 @@ def _compiled_reductions(table, x, dt_s: float, L: Limits) -> dict:
                 "perceived_exceed_frac": col["perceived_exceed"] / t_n, "false_cue_frac": col["false_cues"] / t_n,
                 "jerk_rms": np.sqrt(col["jerk_ss"] / (t_n - 1)) / dt_s,
                 "scm": col["scm"], "scc": col["scc"], "smm": col["smm"], "lag_cmd_meas_ms": col["lag_cmd_meas_ms"],
-                "limit_time_frac": col["limit_frames"] / t_n, "max_pitch_deg": col["max_abs_pitch_deg"],
+                "max_pitch_deg": col["max_abs_pitch_deg"],
                 "end_pitch_deg": col["end_pitch_deg"]}

@@ -34,8 +34,8 @@ def assert_same_metrics(got: dict, want: dict, rel: float = 1e-9) -> None:
 
 
 def closed_loop_table(cfgs, frames: int, start: int = 0) -> tuple[dict, M.Limits]:
-    """The recording a sweep makes of ``cfgs`` over fc1 (frames start .. start + frames), as a
-    (frames, configs) table of views, and the configurations' limits."""
+    """Every column the metrics read of ``cfgs`` closed loop over fc1 (frames start .. start + frames),
+    as a (frames, configs) table of time-contiguous views, and the configurations' limits."""
     h = histories.load("fc1")
     u = np.stack([h[c][start:start + frames] for c in INPUT_COLUMNS[1:]], axis=1)
     plant = build_plant(cfgs[0].plant, DT)
@@ -56,11 +56,11 @@ def real():
     cfgs = [load_config(n) for n in ("fc1/af1-1", "fc1/af2-1", "fc1/cw-1", "final")]
     cfgs += [dataclasses.replace(base, heave=dataclasses.replace(base.heave, kp=k, tau_il_s=tau))
              for k, tau in ((0.1, 0.02), (10.0, 6.0), (4.0, 0.5))]
-    return closed_loop_table(cfgs, 2400)
+    return closed_loop_table(cfgs, 2400), cfgs
 
 
 def test_real_runs_give_the_numpy_metrics(real):
-    table, limits = real
+    (table, limits), _ = real
     got = M.run_metrics(table, DT, limits, compiled=True)
     want = M.run_metrics(table, DT, limits)
     assert_same_metrics(got, want)
@@ -69,10 +69,29 @@ def test_real_runs_give_the_numpy_metrics(real):
     assert want["limit_time_frac"].max() > 0.0 and want["false_cue_frac"].max() > 0.0
 
 
-def test_per_configuration_limits_are_read_per_row(real):
-    table, limits = real
-    tight = dataclasses.replace(limits, pitch_travel_max_deg=limits.pitch_travel_max_deg * np.linspace(0.05, 1, 7))
-    got = M.run_metrics(table, DT, tight, compiled=True)
+def _sweep_block(cfgs, limits) -> dict:
+    from flightsim.sweep.task import run_block
+
+    h = histories.load("fc1")
+    plant = build_plant(cfgs[0].plant, DT)
+    P = np.stack([compile_params(c, DT) for c in cfgs])
+    got, _ = run_block(P, plant.params[None, :], plant.initial_state(), {c: h[c][:2400] for c in INPUT_COLUMNS}, DT,
+                       M.METRIC_NAMES, limits)
+    return got
+
+
+def test_the_sweep_block_gives_the_numpy_metrics_of_every_column(real):
+    """A sweep's block records four series and counts the frames at a clamp or stop in the
+    driver; its metrics equal numpy's on all thirteen columns."""
+    (table, limits), cfgs = real
+    assert_same_metrics(_sweep_block(cfgs, limits), M.run_metrics(table, DT, limits))
+
+
+def test_the_sweep_block_reads_each_configurations_own_limits(real):
+    (table, limits), cfgs = real
+    tight = dataclasses.replace(limits, pitch_travel_max_deg=limits.pitch_travel_max_deg * np.linspace(0.05, 1, 7),
+                                volt_limit_v=limits.volt_limit_v * np.linspace(1.0, 0.2, 7))
+    got = _sweep_block(cfgs, tight)
     assert_same_metrics(got, M.run_metrics(table, DT, tight))
     assert not np.array_equal(got["limit_time_frac"], M.run_metrics(table, DT, limits)["limit_time_frac"])
 
@@ -80,7 +99,7 @@ def test_per_configuration_limits_are_read_per_row(real):
 def test_edge_rows_give_the_numpy_metrics(real):
     """A constant cab and command (nan correlations and lags), a nan sample, a measured pitch
     pinned on its stop; and a run shorter than the +-2 s window."""
-    table, limits = real
+    (table, limits), _ = real
     table = {k: np.array(v) for k, v in table.items()}
     table["az_cab_fps2"][:, 1] = -M.G_FPS2
     table["azhf_fps2"][:, 2] = 0.0
@@ -92,7 +111,7 @@ def test_edge_rows_give_the_numpy_metrics(real):
     assert_same_metrics(got, M.run_metrics(table, DT, limits))
     assert np.isnan(got["lag_az_ms"][1]) and np.isnan(got["corr_cmd_meas"][2])
     assert np.isnan(got["max_pitch_deg"][5]) and got["limit_time_frac"][4] == 1.0
-    short = {k: v[:90] for k, v in real[0].items()}
+    short = {k: v[:90] for k, v in real[0][0].items()}
     assert_same_metrics(M.run_metrics(short, DT, limits, compiled=True), M.run_metrics(short, DT, limits))
 
 

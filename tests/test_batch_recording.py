@@ -11,7 +11,7 @@ import pytest
 from cueing.batch import N_METRICS, record_offsets, run_closed_loop, run_closed_loop_recording
 from cueing.core import compile_params
 from cueing.layout import N_OUTPUTS, OUTPUT_NAMES
-from cueing.plant import N_OUT, OUT_AZ_CAB_FPS2, OUT_THETA_MEAS_DEG, build_plant
+from cueing.plant import N_OUT, OUT_AZ_CAB_FPS2, OUT_PHI_MEAS_DEG, OUT_THETA_MEAS_DEG, build_plant
 from cueing.presets import load_config
 from maneuvers import histories
 from maneuvers.frames import INPUT_COLUMNS
@@ -38,10 +38,25 @@ def test_recorded_columns_equal_run_closed_loop(parallel):
     plant = (OUT_AZ_CAB_FPS2, OUT_THETA_MEAS_DEG)
     out_at, fb_at = record_offsets(core, plant)
     rec, rfb = np.full((len(core), n, t), np.nan), np.full((len(plant), n, t), np.nan)
-    run_closed_loop_recording(P, PP, plants[0].initial_state(), u, out_at, rec, fb_at, rfb, parallel=parallel)
+    # bounds on two further core outputs and a plant output, not recorded: each row its own
+    bounded_core, bounded_plant = ("pitch_cmd_v", "phi_cmd_deg"), (OUT_PHI_MEAS_DEG,)
+    lim_out_at, lim_fb_at = record_offsets(bounded_core, bounded_plant)
+    lo = np.stack([np.linspace(-4.0, -0.5, n), np.full(n, -1.0), np.linspace(-2.0, -0.1, n)])
+    hi = np.stack([np.linspace(0.5, 4.0, n), np.full(n, 1.0), np.linspace(0.1, 2.0, n)])
+    frames = np.full(n, np.nan)
+    run_closed_loop_recording(P, PP, plants[0].initial_state(), u, out_at, rec, fb_at, rfb, parallel=parallel,
+                              bounds=(lim_out_at, lim_fb_at, lo, hi, frames))
     for j, name in enumerate(core):
         assert np.array_equal(rec[j], out[:, :, OUTPUT_NAMES.index(name)]), name
     for j, c in enumerate(plant):
         assert np.array_equal(rfb[j], fb[:, :, c]), c
     # the rows differ, so equality is not trivial
     assert not np.array_equal(rfb[0, 0], rfb[0, -1])
+    # the count, against the full recording's columns
+    cols = [out[:, :, OUTPUT_NAMES.index(name)] for name in bounded_core] + [fb[:, :, c] for c in bounded_plant]
+    hit = np.zeros((n, t), dtype=bool)
+    for q, col in enumerate(cols):
+        hit |= (col <= lo[q][:, None]) | (col >= hi[q][:, None])
+    want = hit.sum(axis=1)
+    assert np.array_equal(frames, want)
+    assert want.min() < want.max() < t  # rows differ, and not every frame is at a bound

@@ -22,9 +22,9 @@ RESULTS = "results.csv"
 PARQUET = "results.parquet"
 
 
-def _line(values: list[str]) -> str:
+def _lines(rows: list[list[str]]) -> str:
     buf = io.StringIO()
-    csv.writer(buf, lineterminator="\n").writerow(values)
+    csv.writer(buf, lineterminator="\n").writerows(rows)
     return buf.getvalue()
 
 
@@ -73,13 +73,13 @@ class ResultsFile:
         from maneuvers.atomic import AtomicFile
 
         with AtomicFile(self.path) as f:
-            f.write("".join(_line(r) for r in [self.columns] + rows).encode("utf-8"))
+            f.write(_lines([self.columns] + rows).encode("utf-8"))
 
     def append(self, rows: list[list[str]]) -> None:
         """Add complete rows: one write, held against signals, flushed to disk."""
         from flightsim.cli import signals_deferred
 
-        data = "".join(_line(r) for r in rows).encode("utf-8")
+        data = _lines(rows).encode("utf-8")
         with signals_deferred():
             fd = os.open(self.path, os.O_WRONLY | os.O_APPEND)
             try:
@@ -94,11 +94,13 @@ class ResultsFile:
         """Sort the rows by case number; write the Parquet copy if pyarrow is there. Returns the files written."""
         header, rows = _read(self.path)
         c = header.index(case_column)
-        rows.sort(key=lambda r: int(r[c]))
-        from flightsim.cli import signals_deferred
+        order = [int(r[c]) for r in rows]
+        if any(a > b for a, b in zip(order, order[1:])):  # tasks finished out of order, or a resumed sweep
+            rows.sort(key=lambda r: int(r[c]))
+            from flightsim.cli import signals_deferred
 
-        with signals_deferred():
-            self._rewrite(rows)
+            with signals_deferred():
+                self._rewrite(rows)
         written = [self.path]
         parquet = write_parquet(self.path, header, rows)
         if parquet is not None:

@@ -105,17 +105,19 @@ def plan(spec: SweepSpec, sources: dict[str, Loaded], done: set, block: int | No
     config_col = "preset" if spec.thesis else "config"
     tasks, cases = [], {}
     index = 0
+    labels = [[a.label(i) for i in range(len(a.values))] for a in spec.axes]  # each value formatted once
+    names = [a.name for a in spec.axes]
     for g in spec.groups:
         src = sources[g.source.label]
         size = block or spec.block_configs or block_size(len(src.inputs["t_s"]))
         todo = []
         for cfg in g.configs:
             for point in spec.points():
+                point_labels = tuple(lab[i] for lab, i in zip(labels, point))
                 fields = {"case": str(index), "source": src.label, "condition": src.condition, config_col: cfg}
-                fields.update({a.name: a.label(i) for a, i in zip(spec.axes, point)})
+                fields.update(zip(names, point_labels))
                 cases[index] = fields
-                key = (src.label, cfg) + tuple(a.label(i) for a, i in zip(spec.axes, point))
-                if key not in done:
+                if (src.label, cfg) + point_labels not in done:
                     todo.append(Case(index, cfg, [(a.name, a.values[i]) for a, i in zip(spec.axes, point)]))
                 index += 1
         for k in range(0, len(todo), size):
@@ -124,9 +126,16 @@ def plan(spec: SweepSpec, sources: dict[str, Loaded], done: set, block: int | No
     return tasks, cases
 
 
+def _cell(v) -> str:
+    """A metric's value as results.csv writes it (``format_value``; a numpy float is a float)."""
+    if isinstance(v, float):
+        return float.__repr__(v)
+    return format_value(v.item() if hasattr(v, "item") else v)
+
+
 def row(spec: SweepSpec, cols: list[str], fields: dict, values: dict, error: str) -> list[str]:
     r = dict(fields)
-    r.update({k: format_value(v.item() if hasattr(v, "item") else v) for k, v in values.items()})
+    r.update({k: _cell(v) for k, v in values.items()})
     if spec.thesis:
         from flightsim.report import ratings
 

@@ -13,6 +13,7 @@ cases with its message: a task never raises.
 
 from __future__ import annotations
 
+import os
 import threading
 import time
 import traceback
@@ -62,21 +63,24 @@ class TaskResult:
 
 
 def recorded_columns() -> tuple[tuple[str, ...], tuple[str, ...]]:
-    """The core outputs and the plant outputs a block records: the ones ``run_metrics`` reads."""
+    """The core outputs and the plant outputs a block records: the series ``run_metrics`` reads
+    (the clamp and stop columns are counted by the recording driver, not recorded)."""
     from cueing.layout import OUTPUT_NAMES
-    from flightsim.metrics import COLUMNS_READ
+    from flightsim.metrics import SERIES_READ
     from flightsim.replay import FEEDBACK_OUT
 
-    return (tuple(c for c in COLUMNS_READ if c in OUTPUT_NAMES), tuple(c for c in COLUMNS_READ if c in FEEDBACK_OUT))
+    return (tuple(c for c in SERIES_READ if c in OUTPUT_NAMES), tuple(c for c in SERIES_READ if c in FEEDBACK_OUT))
 
 
 def block_size(n_frames: int, budget: int = BLOCK_BYTES) -> int:
-    """Configurations per block so that one block's recorded columns stay within ``budget`` bytes."""
+    """Configurations per block so that one block's recorded columns stay within ``budget`` bytes:
+    whole lane groups, as many per core (the kernel's threads share a block's groups evenly)."""
     from cueing.layout import LANES
 
     core, plant = recorded_columns()
     n = budget // max(n_frames * 8 * (len(core) + len(plant)), 1)
-    return int(max(LANES, n // LANES * LANES))  # whole lane groups
+    step = LANES * (os.cpu_count() or 1)
+    return int(max(step, n // step * step))
 
 
 def _one_line(exc: BaseException) -> str:
@@ -207,7 +211,8 @@ def run_block(P, PP, PS0, inputs: dict, dt_s: float, metrics, limits, want_trace
     ``parallel`` as ``cueing.batch.run_closed_loop_recording``'s."""
     from cueing.batch import record_offsets, run_closed_loop_recording
     from cueing.constants import G_FPS2
-    from flightsim.metrics import run_metrics
+    from cueing.layout import OUTPUT_NAMES
+    from flightsim.metrics import limit_bounds, run_metrics
     from flightsim.replay import FEEDBACK_OUT
     from maneuvers.frames import INPUT_COLUMNS
 
@@ -219,12 +224,21 @@ def run_block(P, PP, PS0, inputs: dict, dt_s: float, metrics, limits, want_trace
     out_at, fb_at = record_offsets(core, [FEEDBACK_OUT.index(c) for c in plant])
     buf = _record_buffer(((len(core) + len(plant)), n, T))
     out, fb = buf[:len(core)], buf[len(core):]
-    run_closed_loop_recording(P, PP, PS0, u, out_at, out, fb_at, fb, parallel)
+    # the clamp and stop columns are counted, not recorded: the core's bounds first, then the plant's
+    bounded, lo, hi = limit_bounds(limits, n)
+    on_core = [q for q, c in enumerate(bounded) if c in OUTPUT_NAMES]
+    on_plant = [q for q, c in enumerate(bounded) if c not in OUTPUT_NAMES]
+    lim_out_at, lim_fb_at = record_offsets([bounded[q] for q in on_core],
+                                           [FEEDBACK_OUT.index(bounded[q]) for q in on_plant])
+    frames_at_limit = np.empty(n)
+    run_closed_loop_recording(P, PP, PS0, u, out_at, out, fb_at, fb, parallel,
+                              bounds=(lim_out_at, lim_fb_at, lo[on_core + on_plant], hi[on_core + on_plant],
+                                      frames_at_limit))
     # (frames, configs) views whose transposes are each configuration's contiguous series
     table = {name: np.asarray(inputs[name]) for name in INPUT_COLUMNS}
     table.update({name: out[j].T for j, name in enumerate(core)})
     table.update({name: fb[j].T for j, name in enumerate(plant)})
-    got = run_metrics(table, dt_s, limits, compiled=True)
+    got = run_metrics(table, dt_s, limits, compiled=True, frames_at_limit=frames_at_limit)
     values = {m: np.broadcast_to(np.array(got[m]), (n,)) for m in metrics}  # copies: none may view the buffer
     traces = {}
     if want_traces:

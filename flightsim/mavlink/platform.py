@@ -137,12 +137,14 @@ class PlatformServer:
         self.stats = {"setpoints": 0, "duplicate_or_late": 0, "frames_held_over": 0, "refused": 0}
         self.last_message_s = None   # monotonic time of the last message handled
         self._next_hb = 0.0
+        # load the step kernel now, on scratch state (the first call compiles or loads it: seconds
+        # on a cold cache, with the GIL held), so that a client's handshake is answered on time
+        scratch = build_plant(cfg.plant, 1.0 / 60.0)
+        plant_step(scratch.params, scratch.initial_state(), 0.0, 0.0, 0.0, 0, np.zeros(5))
 
     def _build(self, rate_hz: float) -> None:
         self.rate_hz = rate_hz
         self.plant = build_plant(self.cfg.plant, 1.0 / rate_hz)
-        # load the step kernel now, on scratch state, so the first set-point is answered on time
-        plant_step(self.plant.params, self.plant.initial_state(), 0.0, 0.0, 0.0, 0, np.zeros(5))
         self._volts(_euler_to_quat(0.0, 0.0, 0.0))
         self._reset()
 

@@ -171,9 +171,10 @@ def _run(task: Task):
         PP = first.params[None, :] if len(built) == 1 else np.stack([built[cfg.plant].params for cfg in cfgs])
         values, tr = run_block(P, PP, first.initial_state(), u, dt_s, task.metrics, Limits.from_configs(cfgs),
                                task.plots, False if task.serial_kernel else None)
+        cols = {m: values[m].tolist() for m in task.metrics}  # Python floats and str, each column at once
         for i, (c, cfg) in enumerate(group):
             row = {"algorithm": cfg.heave.algorithm}
-            row.update({m: values[m][i] for m in task.metrics})
+            row.update({m: cols[m][i] for m in task.metrics})
             results.append(CaseResult(c.index, row))
         if task.plots:
             from flightsim.report import time_history_pngs

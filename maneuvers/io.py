@@ -493,14 +493,16 @@ class FrameWriter:
 
     ``names`` fixes the column order (``t_s`` among them); ``metadata`` goes
     into an MCAP.  :meth:`write` takes a chunk (a :class:`FrameTable` or a
-    ``{name: array}`` mapping with those columns) and checks its values are
-    finite and its ``t_s`` increases; :meth:`commit` moves the finished file
-    into place, :meth:`discard` (or any exception inside ``with``) removes it.
-    Errors are :class:`HistoryError` naming ``path``.
+    ``{name: array}`` mapping with those columns), :meth:`write_rows` the same
+    as one array of rows, and both check its values are finite and its ``t_s``
+    increases; :meth:`commit` moves the finished file into place,
+    :meth:`discard` (or any exception inside ``with``) removes it.  Errors are
+    :class:`HistoryError` naming ``path``.  ``compiled``: an MCAP's messages
+    are laid out by :mod:`maneuvers.io_compiled` (same bytes; imports numba).
     """
 
     def __init__(self, path: str | os.PathLike, names: Iterable[str], metadata: Mapping[str, Mapping[str, str]] | None = None,
-                 extra_topics: Mapping[str, Iterable[str]] | None = None):
+                 extra_topics: Mapping[str, Iterable[str]] | None = None, compiled: bool = False):
         self.path = Path(path)
         self.kind = _kind(self.path)
         self.names = tuple(names)
@@ -531,11 +533,12 @@ class FrameWriter:
             raise HistoryError(self.path, f"cannot write: {exc.strerror or exc}") from None
         self.n_frames = 0
         self._last_t: float | None = None
+        self._it = self.names.index("t_s")
         try:
             if self.kind == "csv":
                 self._file.write((",".join(self.names) + "\n").encode("utf-8"))
             else:
-                self._mcap = _McapChunks(self._file.file, self.names, metadata, self.extra)
+                self._mcap = _McapChunks(self._file.file, self.names, metadata, self.extra, compiled)
         except BaseException:
             self._file.discard()
             raise
@@ -543,37 +546,64 @@ class FrameWriter:
     def write(self, chunk, extra: Mapping[str, Mapping[str, np.ndarray]] | None = None) -> None:
         """Append a chunk; ``extra`` holds the same frames of every extra topic's columns."""
         cols = chunk if isinstance(chunk, FrameTable) else FrameTable._trusted(dict(chunk), {})
-        _check_table_finite(self.path, cols, self.n_frames)
-        t = cols["t_s"]
-        if t.shape[0] == 0:
+        m = cols["t_s"].shape[0]
+        if m == 0:
             return
-        _check_increasing(self.path, t, self._last_t, self.n_frames + 1)
-        if self.kind == "mcap" and self.n_frames == 0 and t[0] < 0:
-            raise HistoryError(self.path, f"MCAP log times cannot be negative; t_s starts at {t[0]}", row=1, column="t_s")
         for topic, names in self.extra.items():
             got = (extra or {}).get(topic, {})
             for n in names:
-                if n not in got or len(got[n]) != t.shape[0]:
+                if n not in got or len(got[n]) != m:
                     raise HistoryError(self.path, f"extra topic {topic}: column {n} is missing or has "
-                                                  f"{len(got.get(n, ()))} frames, the chunk {t.shape[0]}")
+                                                  f"{len(got.get(n, ()))} frames, the chunk {m}")
+        for a in range(0, m, ENCODE_FRAMES):
+            b = min(m, a + ENCODE_FRAMES)
+            self.write_rows(np.column_stack([cols[n][a:b] for n in self.names]),
+                            {topic: np.column_stack([extra[topic][n][a:b] for n in names]) if names
+                             else np.empty((b - a, 0)) for topic, names in self.extra.items()})
+
+    def write_rows(self, matrix: np.ndarray, extra: Mapping[str, np.ndarray] | None = None) -> None:
+        """Append frames as rows: ``matrix`` (frames, columns in ``names`` order) and, per extra
+        topic, its columns (frames, columns in the order given at construction)."""
+        m = matrix.shape[0]
+        if m == 0:
+            return
+        if matrix.shape[1] != len(self.names):
+            raise HistoryError(self.path, f"a chunk of {matrix.shape[1]} columns, the table has {len(self.names)}")
+        if not np.isfinite(matrix).all():
+            i, j = (int(k) for k in np.argwhere(~np.isfinite(matrix))[0])
+            raise HistoryError(self.path, f"cannot write non-finite value {matrix[i, j]}", row=self.n_frames + i + 1,
+                               column=self.names[j])
+        t = matrix[:, self._it]
+        _check_increasing(self.path, t, self._last_t, self.n_frames + 1)
+        if self.kind == "mcap" and self.n_frames == 0 and t[0] < 0:
+            raise HistoryError(self.path, f"MCAP log times cannot be negative; t_s starts at {t[0]}", row=1, column="t_s")
+        rows = [(extra or {}).get(topic) for topic in self.extra]
+        for (topic, names), r in zip(self.extra.items(), rows):
+            if r is None or r.shape != (m, len(names)):
+                raise HistoryError(self.path, f"extra topic {topic}: {len(names)} columns of {m} frames expected, "
+                                              f"got {'none' if r is None else ' x '.join(map(str, r.shape[::-1]))}")
         try:
-            for a in range(0, t.shape[0], ENCODE_FRAMES):
-                matrix = np.column_stack([cols[n][a:a + ENCODE_FRAMES] for n in self.names])
+            for a in range(0, m, ENCODE_FRAMES):
                 if self.kind == "csv":
-                    self._file.write(_csv_body(matrix))
+                    self._file.write(_csv_body(matrix[a:a + ENCODE_FRAMES]))
                 else:
-                    extra_m = {topic: np.column_stack([t[a:a + ENCODE_FRAMES]] + [extra[topic][n][a:a + ENCODE_FRAMES]
-                                                                                 for n in names])
-                               for topic, names in self.extra.items()}
-                    self._mcap.write(matrix, self.n_frames + a, extra_m)
+                    self._mcap.write(matrix[a:a + ENCODE_FRAMES], self.n_frames + a, [r[a:a + ENCODE_FRAMES] for r in rows])
         except OSError as exc:
             raise HistoryError(self.path, f"cannot write: {exc.strerror or exc}") from None
-        self.n_frames += t.shape[0]
+        self.n_frames += m
         self._last_t = float(t[-1])
 
     def flush(self) -> None:
         """Hand what is written so far to the OS (before forking a process that goes on writing)."""
         self._file.file.flush()
+
+    def sync(self) -> None:
+        """Hand what is written so far to the disk (fdatasync), so that :meth:`commit`'s fsync has little left."""
+        try:
+            self._file.file.flush()
+            os.fdatasync(self._file.file.fileno())
+        except OSError as exc:
+            raise HistoryError(self.path, f"cannot write: {exc.strerror or exc}") from None
 
     def commit(self, metadata: Mapping[str, Mapping[str, str]] | None = None) -> Path:
         """Finish the file and move it into place; ``metadata`` (MCAP only): records known only at the end."""
@@ -634,25 +664,21 @@ def _schema(topic: str, names: list[str]) -> bytes:
     }).encode()
 
 
-def _template(chan: list[str]) -> bytes:
-    """``{"a":%b,"b":%b}``: one message's JSON with its numbers left to fill."""
-    return ("{" + ",".join(json.dumps(c).replace("%", "%%") + ":%b" for c in chan) + "}").encode()
-
-
-def _values(matrix: np.ndarray) -> list[bytes]:
-    """Every number of ``matrix`` (frames, columns), row by row, as orjson's shortest round-trip text."""
-    return orjson.dumps(np.ascontiguousarray(matrix).ravel(), option=orjson.OPT_SERIALIZE_NUMPY)[1:-1].split(b",")
+def _fragments(chan: list[str]) -> list[bytes]:
+    """``{"a":``, ``,"b":``, ..., ``}``: one message's JSON around its numbers."""
+    return [(("{" if i == 0 else ",") + json.dumps(c) + ":").encode() for i, c in enumerate(chan)] + [b"}"]
 
 
 class _McapChunks:
     """The MCAP side of :class:`FrameWriter`: channels, metadata, messages encoded in bulk.
 
-    A channel's numbers are one orjson call over its columns, slotted into a
-    precompiled ``{"name":%b,...}`` template; each :meth:`write` becomes one
-    MCAP chunk (:class:`_McapFile`).
+    A chunk's numbers, gathered into message order (frame by frame, channel by
+    channel), are one orjson call, slotted with the record headers into one
+    precompiled ``%b{"name":%b,...}`` template (:class:`_Messages`); each
+    :meth:`write` becomes one MCAP chunk (:class:`_McapFile`).
     """
 
-    def __init__(self, file, names: tuple[str, ...], metadata: dict, extra: dict[str, tuple[str, ...]]):
+    def __init__(self, file, names: tuple[str, ...], metadata: dict, extra: dict[str, tuple[str, ...]], compiled: bool):
         from mcap.well_known import MessageEncoding, SchemaEncoding
 
         groups: dict[str, list[str]] = {topic: [] for topic in TOPICS}
@@ -664,35 +690,101 @@ class _McapChunks:
             self.writer.add_metadata(name, record)
         self.writer.add_metadata(TABLE_RECORD, {"columns": json.dumps(list(names)), "version": "1"})
         self.it = names.index("t_s")
-        self.channels = []
-        for topic, cols in groups.items():
-            if cols or topic == "/aircraft/pilot_station":
-                chan = ["t_s"] + cols
-                sid = self.writer.register_schema(f"flightsim{topic.replace('/', '.')}", SchemaEncoding.JSONSchema,
-                                                  _schema(topic, chan))
-                cid = self.writer.register_channel(topic, MessageEncoding.JSON, sid)
-                self.channels.append((cid, [names.index(c) for c in chan], _template(chan)))
-        self.extra = []
-        for topic, cols in extra.items():
+        # every channel's columns, as indexes into the table's columns followed by the extra topics'
+        at = len(names)
+        channels, order = [], []
+        for topic, cols in [(t, c) for t, c in groups.items() if c or t == "/aircraft/pilot_station"] + list(extra.items()):
             chan = ["t_s", *cols]
             sid = self.writer.register_schema(f"flightsim{topic.replace('/', '.')}", SchemaEncoding.JSONSchema,
                                               _schema(topic, chan))
-            self.extra.append((topic, self.writer.register_channel(topic, MessageEncoding.JSON, sid), _template(chan)))
+            channels.append((self.writer.register_channel(topic, MessageEncoding.JSON, sid), chan))
+            if topic in groups:
+                order += [names.index(c) for c in chan]
+            else:
+                order += [self.it, *range(at, at + len(cols))]
+                at += len(cols)
+        if compiled:
+            from maneuvers.io_compiled import CompiledMessages
+            self.messages: _Messages = CompiledMessages(channels)
+        else:
+            self.messages = _Messages(channels)
+        self.order = np.array(order, dtype=np.intp)
 
-    def write(self, matrix: np.ndarray, first_frame: int, extra: dict[str, np.ndarray]) -> None:
+    def write(self, matrix: np.ndarray, first_frame: int, extra: list[np.ndarray]) -> None:
+        """A chunk of frames: the table's rows, the extra topics' rows (in the order given at construction)."""
         log_ns = np.rint(matrix[:, self.it] * 1e9).astype(np.int64)
-        encoded = [(cid, template, matrix[:, idx]) for cid, idx, template in self.channels]
-        encoded += [(cid, template, extra[topic]) for topic, cid, template in self.extra]
-        self.writer.add_chunk(log_ns, first_frame, encoded)
+        values = np.concatenate([matrix, *extra], axis=1)[:, self.order]
+        self.writer.add_chunk(log_ns, first_frame, values, self.messages)
 
     def finish(self) -> None:
         self.writer.finish()
 
 
+class _Messages:
+    """How a chunk's frames become MCAP Message records: per frame and channel (``channels``:
+    id, field names) a record header, then ``{"name":number,...}``, the numbers orjson's
+    shortest round-trip text of a (frames, fields of every channel in turn) array.
+
+    A frame is a run of slots, per channel its record header then its numbers, each slot
+    followed by its fragment of JSON (``fragments``). :meth:`records` formats ``n`` frames
+    as ``(frame * n) % args``, ``frame`` the slots as ``%b`` between the fragments and
+    ``args`` filled a slot at a time by strided slice assignment (one C loop per slot, no
+    per-number Python); ``maneuvers.io_compiled`` lays out the same bytes in one compiled pass.
+    """
+
+    def __init__(self, channels: list[tuple[int, list[str]]]):
+        widths = [len(fields) for _, fields in channels]
+        self.n = len(channels)
+        self.width = sum(widths)                            # numbers per frame
+        self.stride = self.width + self.n                   # slots per frame
+        self.ids = np.array([cid for cid, _ in channels], dtype=np.uint16)
+        self.starts = np.cumsum([0, *widths[:-1]])          # a channel's first number in a frame
+        self.fragments = [f for _, fields in channels for f in _fragments(fields)]
+        self.fixed = np.array([len(b"".join(_fragments(fields))) for _, fields in channels])   # JSON bytes besides numbers
+        self.frame = b"".join(b"%b" + f.replace(b"%", b"%%") for f in self.fragments)
+        self.head_slots = [int(s) + c for c, s in enumerate(self.starts)]
+        self.number_slots = [h + 1 + i for h, w in zip(self.head_slots, widths) for i in range(w)]
+
+    def headers(self, log_ns: np.ndarray, first_seq: int, size: np.ndarray) -> np.ndarray:
+        """The records' headers (frame-major), their messages ``size`` bytes long."""
+        n_f, n_c = len(log_ns), self.n
+        head = np.empty(n_f * n_c, dtype=_MESSAGE_HEADER)
+        head["op"] = 0x05
+        head["length"] = size + 22
+        head["channel"] = np.tile(self.ids, n_f)
+        head["sequence"] = np.repeat(np.arange(first_seq, first_seq + n_f), n_c)
+        head["log_time"] = head["publish_time"] = np.repeat(log_ns, n_c)
+        return head
+
+    def records(self, log_ns: np.ndarray, first_seq: int, values: np.ndarray) -> tuple[bytes, np.ndarray]:
+        """The Message records of frames ``first_seq``... (their numbers the rows of ``values``, at
+        ``log_ns``), frame by frame, and each message's size (bytes of its JSON)."""
+        n_f, n_c, width, stride = len(log_ns), self.n, self.width, self.stride
+        w = _MESSAGE_HEADER.itemsize
+        text = _numbers(values)
+        numbers = text[1:-1].split(b",")
+        ends = np.flatnonzero(np.frombuffer(text, dtype=np.uint8) == _COMMA)     # numbers hold no commas
+        digits = np.diff(ends, prepend=0, append=len(text) - 1) - 1
+        size = (np.add.reduceat(digits.reshape(n_f, width), self.starts, axis=1) + self.fixed).ravel()
+        raw = self.headers(log_ns, first_seq, size).tobytes()
+        heads = [raw[i:i + w] for i in range(0, len(raw), w)]
+        args: list = [None] * (n_f * stride)
+        for c, slot in enumerate(self.head_slots):
+            args[slot::stride] = heads[c::n_c]
+        for q, slot in enumerate(self.number_slots):
+            args[slot::stride] = numbers[q::width]
+        return (self.frame * n_f) % tuple(args), size
+
+
+def _numbers(values: np.ndarray) -> bytes:
+    """``[a,b,...]``: the numbers of ``values``, row by row, as orjson's shortest round-trip text."""
+    return orjson.dumps(np.ascontiguousarray(values).ravel(), option=orjson.OPT_SERIALIZE_NUMPY)
+
+
 ZSTD_LEVEL = 1
 """Chunk compression: zstd level 1 packs frame JSON smaller than level 3 here, in a third of the time."""
 
-_CLOSE = ord("}")                 # ends every message (numbers hold no braces, names are the schema's)
+_COMMA = ord(",")
 _MESSAGE_HEADER = np.dtype([("op", "u1"), ("length", "<u8"), ("channel", "<u2"), ("sequence", "<u4"),
                             ("log_time", "<u8"), ("publish_time", "<u8")])
 """An MCAP Message record up to its data (opcode, record length, then the message's fields)."""
@@ -756,36 +848,19 @@ class _McapFile:
         self.counts[cid] = 0
         return cid
 
-    def add_chunk(self, log_ns: np.ndarray, first_seq: int, encoded: list[tuple[int, bytes, np.ndarray]]) -> None:
-        """One chunk: for each channel of ``encoded`` (id, message template, values (frames, fields)),
-        frame i's message at log time ``log_ns[i]``."""
+    def add_chunk(self, log_ns: np.ndarray, first_seq: int, values: np.ndarray, messages: _Messages) -> None:
+        """One chunk: frame i's messages (``messages``: channels, layout of ``values``), with the
+        numbers of row i of ``values``, at log time ``log_ns[i]``."""
         import zlib
 
         import zstandard
         from mcap.records import Chunk, ChunkIndex
 
-        n_f, n_c = len(log_ns), len(encoded)
+        n_f, n_c = len(log_ns), messages.n
         if n_f == 0:
             return
         w = _MESSAGE_HEADER.itemsize
-        messages = []                 # per channel: its frames' messages, one % format, cut at the "}" ending each
-        for _, template, values in encoded:
-            blob = (template * n_f) % tuple(_values(values))
-            ends = np.flatnonzero(np.frombuffer(blob, dtype=np.uint8) == _CLOSE) + 1
-            messages.append([blob[i:j] for i, j in zip(itertools.chain((0,), ends[:-1].tolist()), ends.tolist())])
-        data = [m for frame in zip(*messages) for m in frame]
-        size = np.fromiter(map(len, data), dtype=np.int64, count=n_f * n_c)
-        head = np.empty(n_f * n_c, dtype=_MESSAGE_HEADER)
-        head["op"] = 0x05
-        head["length"] = size + 22
-        head["channel"] = np.tile([cid for cid, _, _ in encoded], n_f)
-        head["sequence"] = np.repeat(np.arange(first_seq, first_seq + n_f), n_c)
-        head["log_time"] = head["publish_time"] = np.repeat(log_ns, n_c)
-        raw = head.tobytes()
-        parts = [b""] * (2 * n_f * n_c)
-        parts[0::2] = [raw[i:i + w] for i in range(0, len(raw), w)]
-        parts[1::2] = data
-        records = b"".join(parts)
+        records, size = messages.records(log_ns, first_seq, values)
         offsets = np.concatenate(([0], np.cumsum(size + w)[:-1])).reshape(n_f, n_c)
         t0, t1 = int(log_ns.min()), int(log_ns.max())
         compressed = zstandard.ZstdCompressor(level=ZSTD_LEVEL).compress(records)
@@ -797,7 +872,7 @@ class _McapFile:
         self._flush()
         index_start = self.stream.tell()
         index_offsets, pos, indexes = {}, 0, []
-        for j, (cid, _, _) in enumerate(encoded):
+        for j, cid in enumerate(messages.ids.tolist()):
             pairs = np.empty((n_f, 2), dtype="<u8")
             pairs[:, 0] = log_ns
             pairs[:, 1] = offsets[:, j]

@@ -37,17 +37,23 @@ import numpy as np
 import tomli_w
 import zstandard  # noqa: F401
 
+import maneuvers.io_compiled  # noqa: F401  (the writer's compiled message layout, loaded before the fork too)
+
 from cueing.config import CueingConfig
 from cueing.layout import N_OUTPUTS
 from cueing.plant import N_OUT as N_PLANT_OUT
 from flightsim.configio import to_toml
 from flightsim.errors import FlightsimError
-from flightsim.fly.loop import N_ROW, PILOT_STATION, Block, _TOPIC_FIELDS, signals_held
+from flightsim.fly.loop import (COMMAND, INTERNAL, N_ROW, PILOT_STATION, PLANT_FEEDBACK, PLANT_TRUTH, ROW_SLICES,
+                                _TOPIC_FIELDS, Block, signals_held)
 from flightsim.fly.scenario import Scenario, scenario_mapping
 from maneuvers.io import FrameWriter
 
 EXTRA_TOPICS = ("/aircraft/state", "/tanker/state", "/formation/error", "/pilot/controls")
 FRAME_TOPICS = ("/aircraft/pilot_station", "/cueing/command", "/cueing/internal", "/plant/feedback", "/plant/truth")
+COLUMNS = ("t_s", *PILOT_STATION, *COMMAND, *INTERNAL, *PLANT_FEEDBACK, *PLANT_TRUTH)
+"""The frame table's columns (their topics are FRAME_TOPICS'): a block's t_s, station, cueing outputs and
+plant outputs side by side."""
 
 
 def _metadata(sc: Scenario, cfg: CueingConfig) -> dict:
@@ -59,6 +65,10 @@ def _metadata(sc: Scenario, cfg: CueingConfig) -> dict:
 _HEAD = struct.Struct("<4q")
 """A message to the writer: kind, first frame, frames, payload bytes; then the payload."""
 BLOCK, COMMIT, DISCARD = range(3)
+SYNC_FRAMES = 1200
+"""The writer hands its files to the disk (fdatasync) once this many frames (20 s at 60 Hz, about 0.8 MB)
+are written since it last did and no block waits, so that the fsync of the commit, which the flight's
+end waits for, has little left to write."""
 
 
 class Recorder:
@@ -87,13 +97,11 @@ class Recorder:
         self._fd = -1
         # the files are opened here (a bad path fails before the flight), then the writer takes them over;
         # this process keeps its copies only until the writer has them and never writes to them again
-        names = ["t_s"]
-        for topic in FRAME_TOPICS:
-            names += _frame_fields(topic)
         writers: list[FrameWriter] = []
         try:
             for cfg, p in zip(configs, paths):
-                writers.append(FrameWriter(p, names, _metadata(sc, cfg), {t: _TOPIC_FIELDS[t] for t in EXTRA_TOPICS}))
+                writers.append(FrameWriter(p, COLUMNS, _metadata(sc, cfg), {t: _TOPIC_FIELDS[t] for t in EXTRA_TOPICS},
+                                           compiled=True))
                 writers[-1].flush()
         except Exception as exc:
             for wr in writers:
@@ -198,24 +206,28 @@ def _writer(nc: int, writers: list[FrameWriter], fd: int, flight_fd: int, replie
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     os.close(flight_fd)
     parent = os.getppid()
+    unsynced = 0
     try:
         while True:
+            if unsynced >= SYNC_FRAMES and not select.select([fd], [], [], 0)[0]:
+                for w in writers:
+                    w.sync()
+                unsynced = 0
             kind, k0, m, size = _HEAD.unpack(_read(fd, _HEAD.size, parent))
             payload = _read(fd, size, parent)
             if kind == BLOCK:
                 flat = np.frombuffer(payload)
                 parts, at = [], 0
-                for shape in ((m,), (m, len(PILOT_STATION)), (m, N_ROW), (nc, m, N_OUTPUTS), (nc, m, N_PLANT_OUT)):
+                for shape in ((m, 1), (m, len(PILOT_STATION)), (m, N_ROW), (nc, m, N_OUTPUTS), (nc, m, N_PLANT_OUT)):
                     size = int(np.prod(shape))
                     parts.append(flat[at:at + size].reshape(shape))
                     at += size
-                value = Block(k0, *parts)
-                extra = {t: value.topic(t) for t in EXTRA_TOPICS}
+                t, station, rows, cueing, plant = parts
+                extra = {topic: rows[:, ROW_SLICES[topic]] for topic in EXTRA_TOPICS}
                 for i, w in enumerate(writers):
-                    cols: dict = {}
-                    for topic in FRAME_TOPICS:
-                        cols.update(value.topic(topic, i))
-                    w.write(cols, extra)
+                    # COLUMNS: t_s, station, cueing outputs, plant outputs
+                    w.write_rows(np.concatenate([t, station, cueing[i], plant[i]], axis=1), extra)
+                unsynced += m
             elif kind == COMMIT:
                 replies.put(("done", [str(w.commit(pickle.loads(payload))) for w in writers]))
                 return
@@ -228,13 +240,6 @@ def _writer(nc: int, writers: list[FrameWriter], fd: int, flight_fd: int, replie
         for w in writers:
             w.discard()
         replies.put(("error", str(exc) or type(exc).__name__))
-
-
-def _frame_fields(topic: str) -> tuple[str, ...]:
-    from flightsim.fly.loop import COMMAND, INTERNAL, PILOT_STATION, PLANT_FEEDBACK, PLANT_TRUTH
-
-    return {"/aircraft/pilot_station": PILOT_STATION, "/cueing/command": COMMAND, "/cueing/internal": INTERNAL,
-            "/plant/feedback": PLANT_FEEDBACK, "/plant/truth": PLANT_TRUTH}[topic]
 
 
 def fly_recorded(flight, paths: list[Path], **run) -> tuple:

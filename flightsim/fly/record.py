@@ -17,11 +17,11 @@ MANGEN override); replaying it reproduces the cueing outputs exactly.
 
 from __future__ import annotations
 
+import contextlib
 import fcntl
 import multiprocessing
 import os
 import pickle
-import queue
 import select
 import signal
 import struct
@@ -64,6 +64,8 @@ def _metadata(sc: Scenario, cfg: CueingConfig) -> dict:
 
 _HEAD = struct.Struct("<4q")
 """A message to the writer: kind, first frame, frames, payload bytes; then the payload."""
+_REPLY = struct.Struct("<q")
+"""The writer's reply: its bytes, then (kind, value) pickled."""
 BLOCK, COMMIT, DISCARD = range(3)
 SYNC_FRAMES = 1200
 """The writer hands its files to the disk (fdatasync) once this many frames (20 s at 60 Hz, about 0.8 MB)
@@ -108,34 +110,39 @@ class Recorder:
                 wr.discard()
             raise FlightsimError(str(exc) or type(exc).__name__) from None
         ctx = multiprocessing.get_context("fork")
-        r, w = os.pipe()
+        r, w = os.pipe()                    # blocks to the writer
+        reply_r, reply_w = os.pipe()        # the writer's one reply
         try:
             fcntl.fcntl(w, fcntl.F_SETPIPE_SZ, self.PIPE_BYTES)
         except OSError:
             pass                            # the system's limit is lower: the default size works too
-        self._replies = ctx.Queue()
-        self._proc = ctx.Process(target=_writer, args=(len(configs), writers, r, w, self._replies),
+        self._proc = ctx.Process(target=_writer, args=(len(configs), writers, r, reply_w, (w, reply_r)),
                                  name="flightsim-recorder", daemon=True)
         try:
             self._proc.start()
         except BaseException:
             os.close(w)
+            os.close(reply_r)
             for wr in writers:
                 wr.discard()
             raise
         finally:
             os.close(r)
-        self._fd = w
+            os.close(reply_w)
+        self._fd, self._reply_fd = w, reply_r
+
+    def _replied(self) -> bool:
+        """Whether the writer has replied (before a commit: failed) or ended."""
+        return bool(select.select([self._reply_fd], [], [], 0)[0])
 
     def _reply(self):
-        while True:
-            try:
-                kind, value = self._replies.get(timeout=1.0)
-                break
-            except queue.Empty:
-                if not self._proc.is_alive():
-                    raise FlightsimError(f"recording {self.paths[0]}: the writer process ended "
-                                         f"(exit {self._proc.exitcode})") from None
+        """The writer's reply: its result, or its error raised."""
+        head = _read(self._reply_fd, _REPLY.size)
+        if len(head) < _REPLY.size:
+            self._close_pipe()
+            self._proc.join()
+            raise FlightsimError(f"recording {self.paths[0]}: the writer process ended (exit {self._proc.exitcode})")
+        kind, value = pickle.loads(_read(self._reply_fd, _REPLY.unpack(head)[0]))
         if kind == "error":
             self._close_pipe()
             self._proc.join()
@@ -145,6 +152,7 @@ class Recorder:
     def _close_pipe(self) -> None:
         if self._fd >= 0:
             os.close(self._fd)
+            os.close(self._reply_fd)
             self._fd = -1
 
     def _send(self, kind: int, k0: int, m: int, payload: list) -> None:
@@ -162,7 +170,9 @@ class Recorder:
 
     def __call__(self, block: Block) -> None:
         """Send a block (its arrays' bytes: the flight reuses them) to the writer."""
-        if not self._replies.empty():
+        if self._fd < 0:
+            return                          # the writer failed, its error raised already
+        if self._replied():
             self._reply()                   # the writer failed: its error, now
         self._send(BLOCK, block.k0, len(block.t_s), [np.ascontiguousarray(a) for a in (
             block.t_s, block.station, block.rows, block.cueing, block.plant)])
@@ -170,7 +180,7 @@ class Recorder:
     def close(self, stopped: str = "") -> list[Path]:
         """Write what is queued and commit every recording, noting the frames flown and why
         the flight stopped early (none when fewer than two frames were flown); their paths."""
-        if self._fd < 0 or (not self._proc.is_alive() and self._replies.empty()):
+        if self._fd < 0 or (not self._proc.is_alive() and not self._replied()):
             self._close_pipe()
             return []
         if self.n < 2:
@@ -184,27 +194,36 @@ class Recorder:
             self._proc.join()
 
 
-def _read(fd: int, n: int, parent: int) -> bytes:
-    """``n`` bytes from the pipe; exits (leaving nothing behind) should the flight's process be gone."""
+def _read(fd: int, n: int, parent: int = 0) -> bytes:
+    """``n`` bytes from the pipe, fewer if it closes first; should the flight's process
+    ``parent`` be gone (checked every second), exits leaving nothing behind."""
     parts = []
     while n:
-        if not select.select([fd], [], [], 1.0)[0]:
+        if parent and not select.select([fd], [], [], 1.0)[0]:
             if os.getppid() != parent:
                 raise SystemExit(1)
             continue
         part = os.read(fd, n)
-        if not part:                        # the flight's end of the pipe closed without a commit
-            raise SystemExit(1)
+        if not part:
+            break
         parts.append(part)
         n -= len(part)
     return b"".join(parts)
 
 
-def _writer(nc: int, writers: list[FrameWriter], fd: int, flight_fd: int, replies) -> None:
+def _answer(fd: int, kind: str, value) -> None:
+    data = pickle.dumps((kind, value))
+    data = memoryview(_REPLY.pack(len(data)) + data)
+    while data:
+        data = data[os.write(fd, data):]
+
+
+def _writer(nc: int, writers: list[FrameWriter], fd: int, reply_fd: int, flight_fds: tuple[int, ...]) -> None:
     """The writer process: write each block to the files opened for it, commit or discard on request."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    os.close(flight_fd)
+    for f in flight_fds:
+        os.close(f)
     parent = os.getppid()
     unsynced = 0
     try:
@@ -213,8 +232,13 @@ def _writer(nc: int, writers: list[FrameWriter], fd: int, flight_fd: int, replie
                 for w in writers:
                     w.sync()
                 unsynced = 0
-            kind, k0, m, size = _HEAD.unpack(_read(fd, _HEAD.size, parent))
+            head = _read(fd, _HEAD.size, parent)
+            if len(head) < _HEAD.size:          # the flight's end of the pipe closed without a commit
+                raise SystemExit(1)
+            kind, k0, m, size = _HEAD.unpack(head)
             payload = _read(fd, size, parent)
+            if len(payload) < size:
+                raise SystemExit(1)
             if kind == BLOCK:
                 flat = np.frombuffer(payload)
                 parts, at = [], 0
@@ -229,17 +253,19 @@ def _writer(nc: int, writers: list[FrameWriter], fd: int, flight_fd: int, replie
                     w.write_rows(np.concatenate([t, station, cueing[i], plant[i]], axis=1), extra)
                 unsynced += m
             elif kind == COMMIT:
-                replies.put(("done", [str(w.commit(pickle.loads(payload))) for w in writers]))
+                _answer(reply_fd, "done", [str(w.commit(pickle.loads(payload))) for w in writers])
                 return
             else:
                 for w in writers:
                     w.discard()
-                replies.put(("done", []))
+                _answer(reply_fd, "done", [])
                 return
     except BaseException as exc:
         for w in writers:
             w.discard()
-        replies.put(("error", str(exc) or type(exc).__name__))
+        if not isinstance(exc, SystemExit):         # else the flight is gone or has closed the pipe
+            with contextlib.suppress(OSError):
+                _answer(reply_fd, "error", str(exc) or type(exc).__name__)
 
 
 def fly_recorded(flight, paths: list[Path], **run) -> tuple:

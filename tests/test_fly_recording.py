@@ -1,0 +1,115 @@
+"""The flight recording's writer: the compiled message layout against the pure-Python one,
+a writer that fails mid-flight, and a flight process killed under its writer."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+
+from cueing.presets import load_config
+from flightsim.errors import FlightsimError
+from flightsim.fly.loop import Flight
+from flightsim.fly.record import fly_recorded
+from flightsim.fly.scenario import load_scenario
+from maneuvers.frames import FrameTable
+from maneuvers.io import FrameWriter, read_history
+
+# names a %-template or a byte scanner could trip on, and numbers of every shape orjson writes
+AWKWARD_NAMES = ("ax_fps2", "x%b", "100%_kp", 'q"uote', "back\\slash", "ünï", "theta_cmd_deg")
+AWKWARD_VALUES = np.array([0.0, -0.0, 1.0, -1.0, 5e-324, -2.2250738585072014e-308, 1.7976931348623157e308,
+                           1e16, 1e-7, 123456789.125, -0.1, 1 / 3, 6.02214076e23, 2.0 ** 52 + 1, 1e21, 1e22])
+
+
+def _table(n: int, seed: int) -> tuple[FrameTable, dict]:
+    rng = np.random.default_rng(seed)
+    cols = {"t_s": np.arange(n) / 60.0}
+    for name in AWKWARD_NAMES:
+        v = rng.choice(AWKWARD_VALUES, n) * rng.choice([1.0, -1.0], n)
+        mixed = rng.random(n) < 0.3
+        v[mixed] = rng.standard_normal(mixed.sum()) * 10.0 ** rng.integers(-30, 30, mixed.sum())
+        cols[name] = v
+    extra = {"/extra/a": {"u%s": rng.standard_normal(n), "v": rng.choice(AWKWARD_VALUES, n)},
+             "/extra/b": {}}
+    return FrameTable(cols, {"m": {"k": "v"}}), extra
+
+
+@pytest.mark.parametrize("n,seed", [(2, 0), (7, 1), (300, 2)])
+def test_compiled_message_layout_writes_the_pure_python_bytes(tmp_path, n, seed):
+    table, extra = _table(n, seed)
+    files = []
+    for compiled in (False, True):
+        path = tmp_path / f"{compiled}.mcap"
+        with FrameWriter(path, table.names, table.metadata, {t: tuple(c) for t, c in extra.items()},
+                         compiled=compiled) as w:
+            for a, b in ((0, 1), (1, n // 2), (n // 2, n)):          # chunks of 1, some, the rest frames
+                w.write({c: table[c][a:b] for c in table.names}, {t: {c: v[a:b] for c, v in cols.items()}
+                                                                    for t, cols in extra.items()})
+        files.append(path.read_bytes())
+    assert files[0] == files[1]
+    # and those bytes are what they should be: every message is the JSON of its frame's numbers
+    back = read_history(tmp_path / "True.mcap", require=())
+    assert back.equals(table)
+    with open(tmp_path / "True.mcap", "rb") as f:
+        for _, channel, message in make_reader(f).iter_messages(topics=["/extra/a", "/extra/b"]):
+            k = message.sequence
+            got = json.loads(message.data)
+            want = {"t_s": table["t_s"][k], **{c: v[k] for c, v in extra[channel.topic].items()}}
+            assert got == want and message.log_time == round(table["t_s"][k] * 1e9)
+
+
+def test_a_writer_that_fails_mid_flight_is_one_error_and_leaves_nothing(tmp_path, monkeypatch):
+    # the writer process (forked with this patch) fails on its third block: the flight stops with its error
+    calls = []
+    original = FrameWriter.write_rows
+
+    def failing(self, *args, **kwargs):
+        calls.append(1)
+        if len(calls) == 3:
+            raise OSError(28, "No space left on device")
+        return original(self, *args, **kwargs)
+
+    monkeypatch.setattr(FrameWriter, "write_rows", failing)
+    sc = load_scenario("fc1", {"duration_s": 20.0})
+    with pytest.raises(FlightsimError, match="No space left on device"):
+        fly_recorded(Flight(sc, [load_config("final")]), [tmp_path / "f.mcap"])
+    assert os.listdir(tmp_path) == []
+
+
+def test_the_writer_of_a_killed_flight_removes_its_file_and_exits(tmp_path):
+    script = ("import sys\n"
+              "from pathlib import Path\n"
+              "from cueing.presets import load_config\n"
+              "from flightsim.fly.loop import Flight\n"
+              "from flightsim.fly import record\n"
+              "from flightsim.fly.scenario import load_scenario\n"
+              "sc = load_scenario('fc1', {'duration_s': 3000.0})\n"
+              "flight = Flight(sc, [load_config('final')])\n"
+              "rec = record.Recorder(sc, flight.configs, [Path(sys.argv[1])])\n"
+              "print(rec._proc.pid, flush=True)\n"
+              "flight.run([rec])\n")
+    proc = subprocess.Popen([sys.executable, "-c", script, str(tmp_path / "k.mcap")], stdout=subprocess.PIPE, text=True)
+    writer = int(proc.stdout.readline())
+    time.sleep(1.0)                       # some blocks written
+    assert len(os.listdir(tmp_path)) == 1
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(timeout=30)
+    deadline = time.monotonic() + 10.0    # the writer looks for its flight every second
+    while time.monotonic() < deadline and (os.listdir(tmp_path) or _alive(writer)):
+        time.sleep(0.1)
+    assert os.listdir(tmp_path) == [] and not _alive(writer)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split(") ")[-1][0] != "Z"
+    except FileNotFoundError:
+        return False

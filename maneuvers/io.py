@@ -796,8 +796,8 @@ class _McapFile:
     mcap's ``Writer`` takes one message per call, some 20 us of Python each:
     nine topics at 60 Hz cost more than the flight that makes them.  Here a
     chunk's message records (frame-major, every channel's message of a frame
-    in turn) are one numpy array of headers interleaved with the encoded
-    messages, and the message indexes one array per channel; every other
+    in turn) are laid out at once (:class:`_Messages`), and the message
+    indexes are one array per channel; every other
     record (header, schema, channel, metadata, chunk, indexes, statistics,
     summary, footer) is serialised by mcap's own record classes, laid out as
     its ``Writer`` lays them out (zstd chunks, summary with CRC, summary offsets; zstd level :data:`ZSTD_LEVEL`).

@@ -38,7 +38,6 @@ import tomli_w
 import zstandard  # noqa: F401
 
 import maneuvers.io_compiled  # noqa: F401  (the writer's compiled message layout, loaded before the fork too)
-
 from cueing.config import CueingConfig
 from cueing.layout import N_OUTPUTS
 from cueing.plant import N_OUT as N_PLANT_OUT
@@ -47,6 +46,7 @@ from flightsim.errors import FlightsimError
 from flightsim.fly.loop import (COMMAND, INTERNAL, N_ROW, PILOT_STATION, PLANT_FEEDBACK, PLANT_TRUTH, ROW_SLICES,
                                 _TOPIC_FIELDS, Block, signals_held)
 from flightsim.fly.scenario import Scenario, scenario_mapping
+from maneuvers.atomic import temp_path
 from maneuvers.io import FrameWriter
 
 EXTRA_TOPICS = ("/aircraft/state", "/tanker/state", "/formation/error", "/pilot/controls")
@@ -188,10 +188,13 @@ class Recorder:
         else:
             self._send(COMMIT, 0, 0, [pickle.dumps({"flight": {"frames": str(self.n), "stopped": stopped}})])
         try:
-            return [Path(p) for p in self._reply()]
-        finally:
+            paths = [Path(p) for p in self._reply()]
+        except BaseException:
             self._close_pipe()
             self._proc.join()
+            raise
+        self._close_pipe()              # the writer exits on its own (reaped with the next one, or at exit)
+        return paths
 
 
 def _read(fd: int, n: int, parent: int = 0) -> bytes:
@@ -209,6 +212,17 @@ def _read(fd: int, n: int, parent: int = 0) -> bytes:
         parts.append(part)
         n -= len(part)
     return b"".join(parts)
+
+
+def _second_name(path: Path) -> Path | None:
+    """A hard link to the file at ``path`` named as this process's temporary of it (so that, should
+    this process die, the next writer to ``path`` removes it); None if there is no such file."""
+    link = temp_path(path)
+    try:
+        os.link(path, link, follow_symlinks=False)
+    except OSError:
+        return None
+    return link
 
 
 def _answer(fd: int, kind: str, value) -> None:
@@ -253,7 +267,13 @@ def _writer(nc: int, writers: list[FrameWriter], fd: int, reply_fd: int, flight_
                     w.write_rows(np.concatenate([t, station, cueing[i], plant[i]], axis=1), extra)
                 unsynced += m
             elif kind == COMMIT:
+                # a file the commit replaces keeps a second name until the flight has its reply: the
+                # replace then only drops a name, and freeing the old file's blocks is left to this process
+                old = [_second_name(w.path) for w in writers]
                 _answer(reply_fd, "done", [str(w.commit(pickle.loads(payload))) for w in writers])
+                for p in old:
+                    if p is not None:
+                        p.unlink(missing_ok=True)
                 return
             else:
                 for w in writers:

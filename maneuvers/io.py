@@ -768,12 +768,21 @@ class _Messages:
         size = (np.add.reduceat(digits.reshape(n_f, width), self.starts, axis=1) + self.fixed).ravel()
         raw = self.headers(log_ns, first_seq, size).tobytes()
         heads = [raw[i:i + w] for i in range(0, len(raw), w)]
-        args: list = [None] * (n_f * stride)
-        for c, slot in enumerate(self.head_slots):
-            args[slot::stride] = heads[c::n_c]
-        for q, slot in enumerate(self.number_slots):
-            args[slot::stride] = numbers[q::width]
-        return (self.frame * n_f) % tuple(args), size
+        parts = []
+        for f0 in range(0, n_f, _FORMAT_FRAMES):          # a few frames at a time: the slot list stays in cache
+            m = min(n_f, f0 + _FORMAT_FRAMES) - f0
+            hs, ns = heads[f0 * n_c:(f0 + m) * n_c], numbers[f0 * width:(f0 + m) * width]
+            args: list = [None] * (m * stride)
+            for c, slot in enumerate(self.head_slots):
+                args[slot::stride] = hs[c::n_c]
+            for q, slot in enumerate(self.number_slots):
+                args[slot::stride] = ns[q::width]
+            parts.append((self.frame * m) % tuple(args))
+        return b"".join(parts), size
+
+
+_FORMAT_FRAMES = 64
+"""Frames formatted per ``%`` by ``_Messages.records``."""
 
 
 def _numbers(values: np.ndarray) -> bytes:

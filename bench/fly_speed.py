@@ -2,8 +2,9 @@
 
 The flight is everything `flightsim fly fc1` does after start-up: receiver and
 tanker, scripted pilot, cueing core and plant at 60 Hz, and the MCAP recording
-(its writer process included). The same flight without the recording is timed
-too, to split the cost.
+(its writer process included: from its fork to the file committed on disk). The
+same flight without the recording is timed too, to split the cost, and the
+writer process's CPU time per flight is reported.
 The bare run steps a trimmed f18 for the same simulated time (14,400 steps at
 120 Hz) with nothing else. All three run in this process, alternately, after
 one untimed round (first-use costs: page faults, the first fork), best of
@@ -20,7 +21,9 @@ Last line: fly_over_bare_jsbsim=<ratio>
 from __future__ import annotations
 
 import argparse
+import multiprocessing
 import os
+import resource
 import tempfile
 import time
 from pathlib import Path
@@ -39,6 +42,7 @@ def main() -> None:
     sc = load_scenario("fc1")
     steps = int(round(sc.duration_s * sc.rates.fdm_hz))
     fly_s, bare_s, norec_s = [], [], []
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(a.repeat + 1):          # round 0 untimed
             flight = Flight(sc, [load_config(sc.cueing.config)])
@@ -58,10 +62,15 @@ def main() -> None:
             bare_s.append(time.perf_counter() - t0)
             if i == 0:
                 fly_s, norec_s, bare_s = [], [], []
+    while multiprocessing.active_children():      # the writers, reaped (they exit after their reply)
+        time.sleep(0.01)
+    now = resource.getrusage(resource.RUSAGE_CHILDREN)
+    writer_s = (now.ru_utime + now.ru_stime - children.ru_utime - children.ru_stime) / (a.repeat + 1)
     fly, bare = min(fly_s), min(bare_s)
     print(f"flight {fly * 1e3:.1f} ms for {sc.duration_s:g} s ({sc.duration_s / fly:.0f}x real time), "
           f"{min(norec_s) * 1e3:.1f} ms without the recording; "
           f"bare JSBSim {bare * 1e3:.1f} ms for {steps} steps ({bare / steps * 1e6:.2f} us/step); "
+          f"writer process CPU {writer_s * 1e3:.0f} ms a flight; "
           f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     print(f"fly_over_bare_jsbsim={fly / bare:.3f}")
 

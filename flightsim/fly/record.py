@@ -85,7 +85,10 @@ class Recorder:
     A block goes to it as its raw float64 arrays down a pipe (no pickling, no feeder
     thread), written whole with SIGINT and SIGTERM held back (``signals_held``) so an
     interrupt never leaves half a block in it; the pipe holds at most ``PIPE_BYTES``
-    (then the flight waits for the writer). The writer ignores SIGINT and SIGTERM (the
+    (then the flight waits for the writer). The writer's one reply (the files committed,
+    or its error) comes down a second pipe; after it the writer removes the second name
+    it gave a file the commit replaced (so the flight does not wait for the old file's
+    blocks to be freed) and exits on its own. The writer ignores SIGINT and SIGTERM (the
     flight ends it: the terminal's Ctrl-C reaches both) and, should the flight's
     process die, removes its temporaries and exits."""
 
@@ -159,10 +162,14 @@ class Recorder:
         """One message to the writer, written whole (an interrupt lands before or after it, never inside)."""
         try:
             with signals_held():
-                data = memoryview(b"".join([_HEAD.pack(kind, k0, m, sum(memoryview(p).nbytes for p in payload)),
-                                            *payload]))
-                while data:
-                    data = data[os.write(self._fd, data):]
+                parts = [memoryview(p).cast("B") for p in payload]
+                parts.insert(0, memoryview(_HEAD.pack(kind, k0, m, sum(p.nbytes for p in parts))))
+                while parts:                # gathered by the kernel (no joined copy); rarely in more than one go
+                    sent = os.writev(self._fd, parts)
+                    while parts and sent >= parts[0].nbytes:
+                        sent -= parts.pop(0).nbytes
+                    if parts:
+                        parts[0] = parts[0][sent:]
                 self.n += m
         except BrokenPipeError:
             self._reply()                   # the writer's error
@@ -236,6 +243,9 @@ def _writer(nc: int, writers: list[FrameWriter], fd: int, reply_fd: int, flight_
     """The writer process: write each block to the files opened for it, commit or discard on request."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    # a batch process: woken by a block, it waits for a free core rather than preempting the flight on its own
+    with contextlib.suppress(OSError, AttributeError):
+        os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))
     for f in flight_fds:
         os.close(f)
     parent = os.getppid()

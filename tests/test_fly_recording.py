@@ -113,3 +113,34 @@ def _alive(pid: int) -> bool:
             return f.read().split(") ")[-1][0] != "Z"
     except FileNotFoundError:
         return False
+
+
+def test_a_recording_replaces_the_previous_one_and_a_failed_commit_keeps_it(tmp_path, monkeypatch):
+    out = tmp_path / "r.mcap"
+
+    def fly(seed):
+        sc = load_scenario("fc1", {"duration_s": 2.0, "settle_s": 0.5, "seed": seed})
+        return fly_recorded(Flight(sc, [load_config("final")]), [out])
+
+    fly(1)
+    first = out.read_bytes()
+    _, (path,) = fly(2)
+    second = out.read_bytes()
+    assert path == out and second != first and read_history(out).n_frames == 120
+    _settles(tmp_path, ["r.mcap"])      # the second name the old file kept is gone once the writer is
+
+    def refuse(self, metadata=None):
+        raise OSError(5, "Input/output error")
+
+    monkeypatch.setattr(FrameWriter, "commit", refuse)
+    with pytest.raises(FlightsimError, match="Input/output error"):
+        fly(3)
+    assert out.read_bytes() == second
+    _settles(tmp_path, ["r.mcap"])
+
+
+def _settles(folder, names, timeout_s=10.0):
+    deadline = time.monotonic() + timeout_s
+    while sorted(os.listdir(folder)) != names and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert sorted(os.listdir(folder)) == names

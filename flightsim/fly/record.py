@@ -280,10 +280,12 @@ def _writer(nc: int, writers: list[FrameWriter], fd: int, reply_fd: int, flight_
                 # a file the commit replaces keeps a second name until the flight has its reply: the
                 # replace then only drops a name, and freeing the old file's blocks is left to this process
                 old = [_second_name(w.path) for w in writers]
-                _answer(reply_fd, "done", [str(w.commit(pickle.loads(payload))) for w in writers])
-                for p in old:
-                    if p is not None:
-                        p.unlink(missing_ok=True)
+                try:
+                    _answer(reply_fd, "done", [str(w.commit(pickle.loads(payload))) for w in writers])
+                finally:
+                    for p in old:
+                        if p is not None:
+                            p.unlink(missing_ok=True)
                 return
             else:
                 for w in writers:

@@ -17,11 +17,11 @@ MANGEN override); replaying it reproduces the cueing outputs exactly.
 
 from __future__ import annotations
 
+import contextlib
 import fcntl
 import multiprocessing
 import os
 import pickle
-import queue
 import select
 import signal
 import struct
@@ -37,17 +37,23 @@ import numpy as np
 import tomli_w
 import zstandard  # noqa: F401
 
+import maneuvers.io_compiled  # noqa: F401  (the writer's compiled message layout, loaded before the fork too)
 from cueing.config import CueingConfig
 from cueing.layout import N_OUTPUTS
 from cueing.plant import N_OUT as N_PLANT_OUT
 from flightsim.configio import to_toml
 from flightsim.errors import FlightsimError
-from flightsim.fly.loop import N_ROW, PILOT_STATION, Block, _TOPIC_FIELDS, signals_held
+from flightsim.fly.loop import (COMMAND, INTERNAL, N_ROW, PILOT_STATION, PLANT_FEEDBACK, PLANT_TRUTH, ROW_SLICES,
+                                _TOPIC_FIELDS, Block, signals_held)
 from flightsim.fly.scenario import Scenario, scenario_mapping
+from maneuvers.atomic import temp_path
 from maneuvers.io import FrameWriter
 
 EXTRA_TOPICS = ("/aircraft/state", "/tanker/state", "/formation/error", "/pilot/controls")
 FRAME_TOPICS = ("/aircraft/pilot_station", "/cueing/command", "/cueing/internal", "/plant/feedback", "/plant/truth")
+COLUMNS = ("t_s", *PILOT_STATION, *COMMAND, *INTERNAL, *PLANT_FEEDBACK, *PLANT_TRUTH)
+"""The frame table's columns (their topics are FRAME_TOPICS'): a block's t_s, station, cueing outputs and
+plant outputs side by side."""
 
 
 def _metadata(sc: Scenario, cfg: CueingConfig) -> dict:
@@ -58,7 +64,13 @@ def _metadata(sc: Scenario, cfg: CueingConfig) -> dict:
 
 _HEAD = struct.Struct("<4q")
 """A message to the writer: kind, first frame, frames, payload bytes; then the payload."""
+_REPLY = struct.Struct("<q")
+"""The writer's reply: its bytes, then (kind, value) pickled."""
 BLOCK, COMMIT, DISCARD = range(3)
+SYNC_FRAMES = 1200
+"""The writer hands its files to the disk (fdatasync) once this many frames (20 s at 60 Hz, about 0.8 MB)
+are written since it last did and no block waits, so that the fsync of the commit, which the flight's
+end waits for, has little left to write."""
 
 
 class Recorder:
@@ -73,7 +85,10 @@ class Recorder:
     A block goes to it as its raw float64 arrays down a pipe (no pickling, no feeder
     thread), written whole with SIGINT and SIGTERM held back (``signals_held``) so an
     interrupt never leaves half a block in it; the pipe holds at most ``PIPE_BYTES``
-    (then the flight waits for the writer). The writer ignores SIGINT and SIGTERM (the
+    (then the flight waits for the writer). The writer's one reply (the files committed,
+    or its error) comes down a second pipe; after it the writer removes the second name
+    it gave a file the commit replaced (so the flight does not wait for the old file's
+    blocks to be freed) and exits on its own. The writer ignores SIGINT and SIGTERM (the
     flight ends it: the terminal's Ctrl-C reaches both) and, should the flight's
     process die, removes its temporaries and exits."""
 
@@ -87,47 +102,50 @@ class Recorder:
         self._fd = -1
         # the files are opened here (a bad path fails before the flight), then the writer takes them over;
         # this process keeps its copies only until the writer has them and never writes to them again
-        names = ["t_s"]
-        for topic in FRAME_TOPICS:
-            names += _frame_fields(topic)
         writers: list[FrameWriter] = []
         try:
             for cfg, p in zip(configs, paths):
-                writers.append(FrameWriter(p, names, _metadata(sc, cfg), {t: _TOPIC_FIELDS[t] for t in EXTRA_TOPICS}))
+                writers.append(FrameWriter(p, COLUMNS, _metadata(sc, cfg), {t: _TOPIC_FIELDS[t] for t in EXTRA_TOPICS},
+                                           compiled=True))
                 writers[-1].flush()
         except Exception as exc:
             for wr in writers:
                 wr.discard()
             raise FlightsimError(str(exc) or type(exc).__name__) from None
         ctx = multiprocessing.get_context("fork")
-        r, w = os.pipe()
+        r, w = os.pipe()                    # blocks to the writer
+        reply_r, reply_w = os.pipe()        # the writer's one reply
         try:
             fcntl.fcntl(w, fcntl.F_SETPIPE_SZ, self.PIPE_BYTES)
         except OSError:
             pass                            # the system's limit is lower: the default size works too
-        self._replies = ctx.Queue()
-        self._proc = ctx.Process(target=_writer, args=(len(configs), writers, r, w, self._replies),
+        self._proc = ctx.Process(target=_writer, args=(len(configs), writers, r, reply_w, (w, reply_r)),
                                  name="flightsim-recorder", daemon=True)
         try:
             self._proc.start()
         except BaseException:
             os.close(w)
+            os.close(reply_r)
             for wr in writers:
                 wr.discard()
             raise
         finally:
             os.close(r)
-        self._fd = w
+            os.close(reply_w)
+        self._fd, self._reply_fd = w, reply_r
+
+    def _replied(self) -> bool:
+        """Whether the writer has replied (before a commit: failed) or ended."""
+        return bool(select.select([self._reply_fd], [], [], 0)[0])
 
     def _reply(self):
-        while True:
-            try:
-                kind, value = self._replies.get(timeout=1.0)
-                break
-            except queue.Empty:
-                if not self._proc.is_alive():
-                    raise FlightsimError(f"recording {self.paths[0]}: the writer process ended "
-                                         f"(exit {self._proc.exitcode})") from None
+        """The writer's reply: its result, or its error raised."""
+        head = _read(self._reply_fd, _REPLY.size)
+        if len(head) < _REPLY.size:
+            self._close_pipe()
+            self._proc.join()
+            raise FlightsimError(f"recording {self.paths[0]}: the writer process ended (exit {self._proc.exitcode})")
+        kind, value = pickle.loads(_read(self._reply_fd, _REPLY.unpack(head)[0]))
         if kind == "error":
             self._close_pipe()
             self._proc.join()
@@ -137,16 +155,21 @@ class Recorder:
     def _close_pipe(self) -> None:
         if self._fd >= 0:
             os.close(self._fd)
+            os.close(self._reply_fd)
             self._fd = -1
 
     def _send(self, kind: int, k0: int, m: int, payload: list) -> None:
         """One message to the writer, written whole (an interrupt lands before or after it, never inside)."""
         try:
             with signals_held():
-                data = memoryview(b"".join([_HEAD.pack(kind, k0, m, sum(memoryview(p).nbytes for p in payload)),
-                                            *payload]))
-                while data:
-                    data = data[os.write(self._fd, data):]
+                parts = [memoryview(p).cast("B") for p in payload]
+                parts.insert(0, memoryview(_HEAD.pack(kind, k0, m, sum(p.nbytes for p in parts))))
+                while parts:                # gathered by the kernel (no joined copy); rarely in more than one go
+                    sent = os.writev(self._fd, parts)
+                    while parts and sent >= parts[0].nbytes:
+                        sent -= parts.pop(0).nbytes
+                    if parts:
+                        parts[0] = parts[0][sent:]
                 self.n += m
         except BrokenPipeError:
             self._reply()                   # the writer's error
@@ -154,7 +177,9 @@ class Recorder:
 
     def __call__(self, block: Block) -> None:
         """Send a block (its arrays' bytes: the flight reuses them) to the writer."""
-        if not self._replies.empty():
+        if self._fd < 0:
+            return                          # the writer failed, its error raised already
+        if self._replied():
             self._reply()                   # the writer failed: its error, now
         self._send(BLOCK, block.k0, len(block.t_s), [np.ascontiguousarray(a) for a in (
             block.t_s, block.station, block.rows, block.cueing, block.plant)])
@@ -162,7 +187,7 @@ class Recorder:
     def close(self, stopped: str = "") -> list[Path]:
         """Write what is queued and commit every recording, noting the frames flown and why
         the flight stopped early (none when fewer than two frames were flown); their paths."""
-        if self._fd < 0 or (not self._proc.is_alive() and self._replies.empty()):
+        if self._fd < 0 or (not self._proc.is_alive() and not self._replied()):
             self._close_pipe()
             return []
         if self.n < 2:
@@ -170,71 +195,109 @@ class Recorder:
         else:
             self._send(COMMIT, 0, 0, [pickle.dumps({"flight": {"frames": str(self.n), "stopped": stopped}})])
         try:
-            return [Path(p) for p in self._reply()]
-        finally:
+            paths = [Path(p) for p in self._reply()]
+        except BaseException:
             self._close_pipe()
             self._proc.join()
+            raise
+        self._close_pipe()              # the writer exits on its own (reaped with the next one, or at exit)
+        return paths
 
 
-def _read(fd: int, n: int, parent: int) -> bytes:
-    """``n`` bytes from the pipe; exits (leaving nothing behind) should the flight's process be gone."""
+def _read(fd: int, n: int, parent: int = 0) -> bytes:
+    """``n`` bytes from the pipe, fewer if it closes first; should the flight's process
+    ``parent`` be gone (checked every second), exits leaving nothing behind."""
     parts = []
     while n:
-        if not select.select([fd], [], [], 1.0)[0]:
+        if parent and not select.select([fd], [], [], 1.0)[0]:
             if os.getppid() != parent:
                 raise SystemExit(1)
             continue
         part = os.read(fd, n)
-        if not part:                        # the flight's end of the pipe closed without a commit
-            raise SystemExit(1)
+        if not part:
+            break
         parts.append(part)
         n -= len(part)
     return b"".join(parts)
 
 
-def _writer(nc: int, writers: list[FrameWriter], fd: int, flight_fd: int, replies) -> None:
+def _second_name(path: Path) -> Path | None:
+    """A hard link to the file at ``path`` named as this process's temporary of it (so that, should
+    this process die, the next writer to ``path`` removes it); None if there is no such file."""
+    link = temp_path(path)
+    try:
+        os.link(path, link, follow_symlinks=False)
+    except OSError:
+        return None
+    return link
+
+
+def _answer(fd: int, kind: str, value) -> None:
+    data = pickle.dumps((kind, value))
+    data = memoryview(_REPLY.pack(len(data)) + data)
+    while data:
+        data = data[os.write(fd, data):]
+
+
+def _writer(nc: int, writers: list[FrameWriter], fd: int, reply_fd: int, flight_fds: tuple[int, ...]) -> None:
     """The writer process: write each block to the files opened for it, commit or discard on request."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    os.close(flight_fd)
+    # a batch process: woken by a block, it waits for a free core rather than preempting the flight on its own
+    with contextlib.suppress(OSError, AttributeError):
+        os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))
+    for f in flight_fds:
+        os.close(f)
     parent = os.getppid()
+    unsynced = 0
     try:
         while True:
-            kind, k0, m, size = _HEAD.unpack(_read(fd, _HEAD.size, parent))
+            if unsynced >= SYNC_FRAMES and not select.select([fd], [], [], 0)[0]:
+                for w in writers:
+                    w.sync()
+                unsynced = 0
+            head = _read(fd, _HEAD.size, parent)
+            if len(head) < _HEAD.size:          # the flight's end of the pipe closed without a commit
+                raise SystemExit(1)
+            kind, k0, m, size = _HEAD.unpack(head)
             payload = _read(fd, size, parent)
+            if len(payload) < size:
+                raise SystemExit(1)
             if kind == BLOCK:
                 flat = np.frombuffer(payload)
                 parts, at = [], 0
-                for shape in ((m,), (m, len(PILOT_STATION)), (m, N_ROW), (nc, m, N_OUTPUTS), (nc, m, N_PLANT_OUT)):
+                for shape in ((m, 1), (m, len(PILOT_STATION)), (m, N_ROW), (nc, m, N_OUTPUTS), (nc, m, N_PLANT_OUT)):
                     size = int(np.prod(shape))
                     parts.append(flat[at:at + size].reshape(shape))
                     at += size
-                value = Block(k0, *parts)
-                extra = {t: value.topic(t) for t in EXTRA_TOPICS}
+                t, station, rows, cueing, plant = parts
+                extra = {topic: rows[:, ROW_SLICES[topic]] for topic in EXTRA_TOPICS}
                 for i, w in enumerate(writers):
-                    cols: dict = {}
-                    for topic in FRAME_TOPICS:
-                        cols.update(value.topic(topic, i))
-                    w.write(cols, extra)
+                    # COLUMNS: t_s, station, cueing outputs, plant outputs
+                    w.write_rows(np.concatenate([t, station, cueing[i], plant[i]], axis=1), extra)
+                unsynced += m
             elif kind == COMMIT:
-                replies.put(("done", [str(w.commit(pickle.loads(payload))) for w in writers]))
+                # a file the commit replaces keeps a second name until the flight has its reply: the
+                # replace then only drops a name, and freeing the old file's blocks is left to this process
+                old = [_second_name(w.path) for w in writers]
+                try:
+                    _answer(reply_fd, "done", [str(w.commit(pickle.loads(payload))) for w in writers])
+                finally:
+                    for p in old:
+                        if p is not None:
+                            p.unlink(missing_ok=True)
                 return
             else:
                 for w in writers:
                     w.discard()
-                replies.put(("done", []))
+                _answer(reply_fd, "done", [])
                 return
     except BaseException as exc:
         for w in writers:
             w.discard()
-        replies.put(("error", str(exc) or type(exc).__name__))
-
-
-def _frame_fields(topic: str) -> tuple[str, ...]:
-    from flightsim.fly.loop import COMMAND, INTERNAL, PILOT_STATION, PLANT_FEEDBACK, PLANT_TRUTH
-
-    return {"/aircraft/pilot_station": PILOT_STATION, "/cueing/command": COMMAND, "/cueing/internal": INTERNAL,
-            "/plant/feedback": PLANT_FEEDBACK, "/plant/truth": PLANT_TRUTH}[topic]
+        if not isinstance(exc, SystemExit):         # else the flight is gone or has closed the pipe
+            with contextlib.suppress(OSError):
+                _answer(reply_fd, "error", str(exc) or type(exc).__name__)
 
 
 def fly_recorded(flight, paths: list[Path], **run) -> tuple:

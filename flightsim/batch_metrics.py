@@ -85,76 +85,89 @@ def _peak_lag_ms(xc, ypad, c, m, dt_s, flat):
     return (k - m + frac) * dt_s * 1000.0
 
 
-@nb.njit(parallel=True, cache=True, nogil=True, error_model="numpy")
-def _reduce(x, xc, sxx, cab, cmd, accel_filt_g, pitch, ft_to_m, th_mps2, b, a, zi, m, dt_s, out):
-    n, t_n = cab.shape
-    for i in nb.prange(n):
-        ypad = np.zeros(t_n + 2 * m)  # centred cab, m zeros either side: ypad[t + m] = yc[t]
-        mpad = np.zeros(t_n + 2 * m)  # centred measured, likewise
-        cc = np.empty(t_n)
-        c = np.empty(2 * m + 1)
-        ys = cs = ms = 0.0
-        for t in range(t_n):
-            ys += cab[i, t] + G_FPS2
-            cs += cmd[i, t]
-            ms += G_FPS2 * accel_filt_g[i, t]
-        ybar, cbar, mbar = ys / t_n, cs / t_n, ms / t_n
-        sxy = syy = scm = scc = smm = 0.0
-        e_ss = jerk_ss = 0.0
-        n_exceed = n_false = 0
-        d0 = x[0] * ft_to_m - (cab[i, 0] + G_FPS2) * ft_to_m
-        z0, z1 = zi[0] * d0, zi[1] * d0
-        fc_prev = 0.0
-        big, big_nan = 0.0, False
-        for t in range(t_n):
-            y = cab[i, t] + G_FPS2
-            yc = y - ybar
-            ypad[t + m] = yc
-            sxy += xc[t] * yc
-            syy += yc * yc
-            cv = cmd[i, t] - cbar
-            mv = G_FPS2 * accel_filt_g[i, t] - mbar
-            cc[t] = cv
-            mpad[t + m] = mv
-            scm += cv * mv
-            scc += cv * cv
-            smm += mv * mv
-            fa, fc = x[t] * ft_to_m, y * ft_to_m
-            d = fa - fc
-            e = b[0] * d + z0
-            z0 = b[1] * d - a[1] * e + z1
-            z1 = b[2] * d - a[2] * e
-            e_ss += e * e
-            if abs(e) > th_mps2:
-                n_exceed += 1
-            if (fa > th_mps2 and fc < -th_mps2) or (fa < -th_mps2 and fc > th_mps2):
-                n_false += 1
-            if t > 0:
-                dj = fc - fc_prev
-                jerk_ss += dj * dj
-            fc_prev = fc
-            p = abs(pitch[i, t])
-            if np.isnan(p):
-                big_nan = True  # np.max propagates a nan
-            elif p > big:
-                big = p
-        out[i, SXY], out[i, SYY], out[i, SCM], out[i, SCC], out[i, SMM] = sxy, syy, scm, scc, smm
-        out[i, LAG_AZ] = _peak_lag_ms(xc, ypad, c, m, dt_s, sxx * syy == 0.0)
-        out[i, LAG_CM] = _peak_lag_ms(cc, mpad, c, m, dt_s, scc * smm == 0.0)
-        out[i, E_SS], out[i, E_EXCEED], out[i, FALSE] = e_ss, n_exceed, n_false
-        out[i, JERK_SS] = jerk_ss
-        out[i, MAX_PITCH], out[i, END_PITCH] = np.nan if big_nan else big, pitch[i, t_n - 1]
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _reduce_row(i, x, xc, sxx, cab, cmd, accel_filt_g, pitch, ft_to_m, th_mps2, b, a, zi, m, dt_s, out):
+    """Configuration i's reductions into out[i] (the pass the module text describes)."""
+    t_n = cab.shape[1]
+    ypad = np.zeros(t_n + 2 * m)  # centred cab, m zeros either side: ypad[t + m] = yc[t]
+    mpad = np.zeros(t_n + 2 * m)  # centred measured, likewise
+    cc = np.empty(t_n)
+    c = np.empty(2 * m + 1)
+    ys = cs = ms = 0.0
+    for t in range(t_n):
+        ys += cab[i, t] + G_FPS2
+        cs += cmd[i, t]
+        ms += G_FPS2 * accel_filt_g[i, t]
+    ybar, cbar, mbar = ys / t_n, cs / t_n, ms / t_n
+    sxy = syy = scm = scc = smm = 0.0
+    e_ss = jerk_ss = 0.0
+    n_exceed = n_false = 0
+    d0 = x[0] * ft_to_m - (cab[i, 0] + G_FPS2) * ft_to_m
+    z0, z1 = zi[0] * d0, zi[1] * d0
+    fc_prev = 0.0
+    big, big_nan = 0.0, False
+    for t in range(t_n):
+        y = cab[i, t] + G_FPS2
+        yc = y - ybar
+        ypad[t + m] = yc
+        sxy += xc[t] * yc
+        syy += yc * yc
+        cv = cmd[i, t] - cbar
+        mv = G_FPS2 * accel_filt_g[i, t] - mbar
+        cc[t] = cv
+        mpad[t + m] = mv
+        scm += cv * mv
+        scc += cv * cv
+        smm += mv * mv
+        fa, fc = x[t] * ft_to_m, y * ft_to_m
+        d = fa - fc
+        e = b[0] * d + z0
+        z0 = b[1] * d - a[1] * e + z1
+        z1 = b[2] * d - a[2] * e
+        e_ss += e * e
+        if abs(e) > th_mps2:
+            n_exceed += 1
+        if (fa > th_mps2 and fc < -th_mps2) or (fa < -th_mps2 and fc > th_mps2):
+            n_false += 1
+        if t > 0:
+            dj = fc - fc_prev
+            jerk_ss += dj * dj
+        fc_prev = fc
+        p = abs(pitch[i, t])
+        if np.isnan(p):
+            big_nan = True  # np.max propagates a nan
+        elif p > big:
+            big = p
+    out[i, SXY], out[i, SYY], out[i, SCM], out[i, SCC], out[i, SMM] = sxy, syy, scm, scc, smm
+    out[i, LAG_AZ] = _peak_lag_ms(xc, ypad, c, m, dt_s, sxx * syy == 0.0)
+    out[i, LAG_CM] = _peak_lag_ms(cc, mpad, c, m, dt_s, scc * smm == 0.0)
+    out[i, E_SS], out[i, E_EXCEED], out[i, FALSE] = e_ss, n_exceed, n_false
+    out[i, JERK_SS] = jerk_ss
+    out[i, MAX_PITCH], out[i, END_PITCH] = np.nan if big_nan else big, pitch[i, t_n - 1]
 
+
+@nb.njit(parallel=True, cache=True, nogil=True, error_model="numpy")
+def _reduce_par(x, xc, sxx, cab, cmd, accel_filt_g, pitch, ft_to_m, th_mps2, b, a, zi, m, dt_s, out):
+    for i in nb.prange(cab.shape[0]):
+        _reduce_row(i, x, xc, sxx, cab, cmd, accel_filt_g, pitch, ft_to_m, th_mps2, b, a, zi, m, dt_s, out)
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def _reduce_ser(x, xc, sxx, cab, cmd, accel_filt_g, pitch, ft_to_m, th_mps2, b, a, zi, m, dt_s, out):
+    for i in range(cab.shape[0]):
+        _reduce_row(i, x, xc, sxx, cab, cmd, accel_filt_g, pitch, ft_to_m, th_mps2, b, a, zi, m, dt_s, out)
 
 def reductions(x, cab, cmd, accel_filt_g, pitch, *, ft_to_m: float, threshold_mps2: float,
-               b, a, zi, max_lag_frames: int, dt_s: float) -> tuple[np.ndarray, float]:
+               b, a, zi, max_lag_frames: int, dt_s: float, parallel: bool | None = None) -> tuple[np.ndarray, float]:
     """(n_configs, len(REDUCTIONS)) reductions and S_xx.
 
     ``x`` (frames,) the shared aircraft specific force az + g (ft/s^2); ``cab``
     (az_cab_fps2), ``cmd`` (azhf_fps2), ``accel_filt_g`` and ``pitch``
     (theta_meas_deg) (configs, frames) rows contiguous in time; ``b``, ``a``, ``zi`` the otolith
     filter and its unit-step initial state; correlations within
-    +-``max_lag_frames``.
+    +-``max_lag_frames``. ``parallel=False`` runs on this thread alone (threads of a Dask
+    worker run tasks side by side, and numba's default threading layer takes one parallel
+    call at a time), else configurations run on numba's threads.
     """
     rows = (cab, cmd, accel_filt_g, pitch)
     if any(r.ndim != 2 or r.shape != cab.shape or not r.flags.c_contiguous for r in rows):
@@ -163,6 +176,6 @@ def reductions(x, cab, cmd, accel_filt_g, pitch, *, ft_to_m: float, threshold_mp
     xc = x - x.mean()
     sxx = float(xc @ xc)
     out = np.empty((cab.shape[0], len(REDUCTIONS)))
-    _reduce(x, xc, sxx, cab, cmd, accel_filt_g, pitch, ft_to_m, threshold_mps2, np.asarray(b, np.float64),
+    (_reduce_ser if parallel is False else _reduce_par)(x, xc, sxx, cab, cmd, accel_filt_g, pitch, ft_to_m, threshold_mps2, np.asarray(b, np.float64),
             np.asarray(a, np.float64), np.asarray(zi, np.float64), int(max_lag_frames), dt_s, out)
     return out, sxx

@@ -488,7 +488,7 @@ def _contiguous(a) -> np.ndarray:
 
 
 def run_metrics(table: Mapping[str, np.ndarray], dt_s: float, limits: Limits | None = None,
-                compiled: bool = False, frames_at_limit=None) -> dict:
+                compiled: bool = False, frames_at_limit=None, parallel: bool | None = None) -> dict:
     """Every column of ``METRIC_NAMES`` for the runs in ``table``.
 
     ``table`` maps frame-table column names (``az_fps2``; ``az_cab_fps2``,
@@ -505,7 +505,8 @@ def run_metrics(table: Mapping[str, np.ndarray], dt_s: float, limits: Limits | N
     ``flightsim.batch_metrics`` (numba, one pass per configuration, all cores;
     loads the JIT) when the table is a closed-loop batch (every column of
     ``SERIES_READ``, a shared aircraft input), else numpy; both give the same
-    metrics to rounding. ``frames_at_limit``: each run's count of frames at a
+    metrics to rounding; ``parallel=False`` keeps that path on this thread
+    (``flightsim.batch_metrics.reductions``). ``frames_at_limit``: each run's count of frames at a
     clamp or stop, as :func:`limit_time_frac` counts them (a sweep's recording
     driver counts them: ``limit_bounds``), so the table needs only the columns
     of ``SERIES_READ``.
@@ -521,7 +522,7 @@ def run_metrics(table: Mapping[str, np.ndarray], dt_s: float, limits: Limits | N
     closed = "az_cab_fps2" in table
     y = table["az_cab_fps2"] + G_FPS2 if closed else None
     if compiled and closed and x.ndim == 1 and all(np.ndim(table.get(c)) == 2 for c in SERIES_READ[1:]):
-        red = _compiled_reductions(table, x, dt_s)
+        red = _compiled_reductions(table, x, dt_s, parallel)
     else:
         red = _reductions(x, y, cmd, G_FPS2 * accel, pitch, dt_s)
     if frames_at_limit is None:
@@ -579,7 +580,7 @@ def _reductions(x, y, cmd, meas, pitch, dt_s: float) -> dict:
     return red
 
 
-def _compiled_reductions(table, x, dt_s: float) -> dict:
+def _compiled_reductions(table, x, dt_s: float, parallel: bool | None) -> dict:
     """:func:`_reductions` by ``flightsim.batch_metrics`` (a closed-loop batch)."""
     from scipy import signal
 
@@ -592,7 +593,7 @@ def _compiled_reductions(table, x, dt_s: float) -> dict:
     got, sxx = B.reductions(x, rows["az_cab_fps2"], rows["azhf_fps2"], rows["accel_filt_g"],
                             rows["theta_meas_deg"], ft_to_m=M_PER_FT,
                             threshold_mps2=PERCEPTION_THRESHOLD_MPS2, b=b, a=a, zi=signal.lfilter_zi(b, a),
-                            max_lag_frames=m, dt_s=dt_s)
+                            max_lag_frames=m, dt_s=dt_s, parallel=parallel)
     col = {name: got[:, j] for j, name in enumerate(B.REDUCTIONS)}
     with np.errstate(invalid="ignore", divide="ignore"):
         return {"sxy": col["sxy"], "sxx": sxx, "syy": col["syy"], "lag_az_ms": col["lag_az_ms"],

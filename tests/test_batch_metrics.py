@@ -135,3 +135,24 @@ def test_the_compiled_lag_is_the_argmax_of_scipy_correlate():
         keep = np.abs(lags) <= 120
         assert got[i] == pytest.approx(lags[keep][np.argmax(c[keep])] * DT * 1000.0, abs=0.5 * DT * 1000.0)
         assert got[i] == pytest.approx(d * DT * 1000.0, abs=0.5 * DT * 1000.0)
+
+
+def test_threads_side_by_side_on_the_serial_path(real):
+    """A Dask worker's threads run tasks side by side: with parallel=False each thread's metrics
+    run on that thread (numba's default threading layer aborts on concurrent parallel calls)."""
+    import threading
+
+    (table, limits), _ = real
+    want = M.run_metrics(table, DT, limits)
+    got = [None, None]
+
+    def work(k):
+        got[k] = M.run_metrics(table, DT, limits, compiled=True, parallel=False)
+
+    threads = [threading.Thread(target=work, args=(k,)) for k in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for g in got:
+        assert_same_metrics(g, want)

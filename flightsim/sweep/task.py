@@ -209,7 +209,7 @@ def run_block(P, PP, PS0, inputs: dict, dt_s: float, metrics, limits, want_trace
               parallel: bool | None = None):
     """Closed-loop run of the rows of P over ``inputs``: each row's ``metrics`` (``limits``: the rows'
     ``flightsim.metrics.Limits``), and with ``want_traces`` the series the time-history plots draw;
-    ``parallel`` as ``cueing.batch.run_closed_loop_recording``'s."""
+    ``parallel`` as ``cueing.batch.run_closed_loop_recording``'s (the metrics' too)."""
     from cueing.batch import record_offsets, run_closed_loop_recording
     from cueing.constants import G_FPS2
     from cueing.layout import OUTPUT_NAMES
@@ -239,7 +239,7 @@ def run_block(P, PP, PS0, inputs: dict, dt_s: float, metrics, limits, want_trace
     table = {name: np.asarray(inputs[name]) for name in INPUT_COLUMNS}
     table.update({name: out[j].T for j, name in enumerate(core)})
     table.update({name: fb[j].T for j, name in enumerate(plant)})
-    got = run_metrics(table, dt_s, limits, compiled=True, frames_at_limit=frames_at_limit)
+    got = run_metrics(table, dt_s, limits, compiled=True, frames_at_limit=frames_at_limit, parallel=parallel)
     values = {m: np.broadcast_to(np.array(got[m]), (n,)) for m in metrics}  # copies: none may view the buffer
     traces = {}
     if want_traces:

@@ -15,7 +15,7 @@ from mavlink_listener import Listener, free_port  # noqa: E402
 
 from cueing.presets import load_config  # noqa: E402
 from flightsim.cli import main  # noqa: E402
-from flightsim.mavlink.platform import PlatformServer  # noqa: E402
+from flightsim.mavlink.platform import NetworkedPlant, PlatformServer  # noqa: E402
 from maneuvers.io import read_history  # noqa: E402
 
 CMD = ("theta_cmd_deg", "phi_cmd_deg", "psi_cmd_deg")
@@ -28,7 +28,7 @@ def fly(tmp_path, name, *extra, capsys):
     return json.loads(capsys.readouterr().out), read_history(out)
 
 
-def test_ground_station_watches_in_realtime_and_a_networked_base_flies_the_same(tmp_path, capsys):
+def test_ground_station_watches_in_realtime_and_a_networked_base_flies_the_same(tmp_path, capsys, monkeypatch):
     gcs_port = free_port()
     gcs = Listener(gcs_port)
     try:
@@ -54,7 +54,16 @@ def test_ground_station_watches_in_realtime_and_a_networked_base_flies_the_same(
     assert np.allclose([m.zacc for m in imu], az, rtol=1e-6, atol=1e-5)   # float32 of the pilot station's a_z
 
     # the same flight on a networked base (and faster than real time, watched too):
-    # equal commands to float32 on a clean link
+    # equal commands to float32 on a clean link. The base runs on a thread of this process, so
+    # it answers only when the flight lets go of the GIL: on a loaded CI machine that took more
+    # than the 0.1 s a frame waits (3 frames of 240 once); this checks what the link carries, so
+    # each frame may wait 2 s here
+    real_init = NetworkedPlant.__init__
+
+    def patient(self, *args, **kw):
+        real_init(self, *args, **{**kw, "wait_s": 2.0})
+
+    monkeypatch.setattr(NetworkedPlant, "__init__", patient)
     port, gcs_port = free_port(), free_port()
     gcs = Listener(gcs_port)
     srv = PlatformServer(f"udpin:127.0.0.1:{port}", load_config("final", []))

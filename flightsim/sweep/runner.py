@@ -126,16 +126,9 @@ def plan(spec: SweepSpec, sources: dict[str, Loaded], done: set, block: int | No
     return tasks, cases
 
 
-def _cell(v) -> str:
-    """A metric's value as results.csv writes it (``format_value``; a numpy float is a float)."""
-    if isinstance(v, float):
-        return float.__repr__(v)
-    return format_value(v.item() if hasattr(v, "item") else v)
-
-
 def row(spec: SweepSpec, cols: list[str], fields: dict, values: dict, error: str) -> list[str]:
     r = dict(fields)
-    r.update({k: _cell(v) for k, v in values.items()})
+    r.update({k: format_value(v) for k, v in values.items()})  # Python values: run_task's tolist()
     if spec.thesis:
         from flightsim.report import ratings
 

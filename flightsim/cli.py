@@ -38,16 +38,25 @@ class Stopped(BaseException):
 
 _deferred: list[int] = []  # signals received while outputs are moved into place
 _deferring = False
+_received: list[int] = []  # the signal that stops this run, kept after its Stopped is raised
 
 
 def _on_signal(signum, frame):
     # one exception per run: further signals while cleaning up are ignored
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    _received.append(signum)
     if _deferring:
         _deferred.append(signum)
         return
     raise Stopped(signum)
+
+
+def stop_received() -> int | None:
+    """The signal that stops this run, if one came: a loop over independent pieces of work checks it,
+    since the ``Stopped`` raised may land in code that turns it into an ordinary error
+    (a C extension calling back into Python), which the piece then records as its failure."""
+    return _received[0] if _received else None
 
 
 @contextlib.contextmanager
@@ -79,6 +88,7 @@ def main(argv: list[str] | None = None) -> int:
     for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS"):
         os.environ.setdefault(var, "1")  # small matrices: threading costs far more than it gains
     handlers = {}
+    _received.clear()
     for sig in (signal.SIGINT, signal.SIGTERM):
         if signal.getsignal(sig) is not signal.SIG_IGN:  # keep an inherited "ignore" (nohup, &)
             try:

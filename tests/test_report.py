@@ -167,15 +167,30 @@ def _browser() -> str | None:
 
 
 class _Proxy:
-    """A local proxy that only records what it is asked for (and answers nothing)."""
+    """A local proxy that only records the request line of each request it is sent (and answers nothing).
+
+    A connection that sends nothing (Chromium opens spare sockets to its proxy and closes them
+    at exit) is no request and is not recorded."""
 
     def __init__(self):
         self.sock = socket.socket()
         self.sock.bind(("127.0.0.1", 0))
-        self.sock.listen(16)
+        self.sock.listen(64)
         self.port = self.sock.getsockname()[1]
         self.requests: list[str] = []
-        threading.Thread(target=self._serve, daemon=True).start()
+        self._readers: list[threading.Thread] = []
+        self._server = threading.Thread(target=self._serve, daemon=True)
+        self._server.start()
+
+    def _read(self, conn: socket.socket):
+        with conn:
+            conn.settimeout(2.0)
+            try:
+                data = conn.recv(4096)
+            except OSError:
+                return
+            if data:
+                self.requests.append(data.decode("latin-1").split("\r\n", 1)[0])
 
     def _serve(self):
         while True:
@@ -183,15 +198,28 @@ class _Proxy:
                 conn, _ = self.sock.accept()
             except OSError:
                 return
-            with conn:
-                conn.settimeout(2.0)
-                try:
-                    self.requests.append(conn.recv(4096).decode("latin-1").split("\r\n", 1)[0])
-                except OSError:
-                    self.requests.append("(connection)")
+            reader = threading.Thread(target=self._read, args=(conn,), daemon=True)
+            reader.start()
+            self._readers.append(reader)
 
     def close(self):
+        """Read what is still queued (the browser has exited), then stop."""
+        self.sock.setblocking(False)
+        while True:
+            try:
+                conn, _ = self.sock.accept()
+            except OSError:
+                break
+            conn.setblocking(True)
+            self._read(conn)
+        try:
+            self.sock.shutdown(socket.SHUT_RDWR)  # wakes the accept of _serve
+        except OSError:
+            pass
         self.sock.close()
+        self._server.join(5.0)
+        for reader in list(self._readers):
+            reader.join(5.0)
 
 
 CHECK = """<script>

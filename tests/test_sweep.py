@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import csv
 import math
+import os
 import signal
 import subprocess
 import sys
@@ -296,6 +297,37 @@ block_configs = 1
     assert run.returncode == 0, run.stderr
     assert f"{40 - done} run, {done} already done" in run.stdout
     assert [r["case"] for r in _rows(out)] == [str(i) for i in range(40)]
+
+
+def test_a_signal_that_a_library_turns_into_an_error_still_stops_the_sweep(tmp_path, hist, monkeypatch):
+    """SIGINT's Stopped may be raised inside code that converts it (a C extension calling back into
+    Python): the block then fails with an ordinary error; the sweep stops and does not record it."""
+    import flightsim.sweep.task as task_mod
+
+    calls, run = [], task_mod._run
+
+    def run_or_swallow(task):
+        calls.append(task.id)
+        if len(calls) == 3:
+            try:
+                os.kill(os.getpid(), signal.SIGINT)
+                time.sleep(5.0)
+            except BaseException:
+                raise RuntimeError("a library's error") from None
+        return run(task)
+
+    monkeypatch.setattr(task_mod, "_run", run_or_swallow)
+    spec = _spec_file(tmp_path, f"""histories = ["{hist}"]
+configs = ["fc1/af1-1"]
+block_configs = 1
+[grid]
+"heave.kp" = {{ from = 0.5, to = 5.0, steps = 8 }}
+""")
+    out = tmp_path / "out"
+    assert main(["sweep", str(spec), "--out", str(out), "--workers", "1", "--no-report", "-q"]) == 128 + signal.SIGINT
+    assert len(calls) == 3
+    rows = _rows(out)
+    assert len(rows) == 2 and all(r["status"] == "ok" for r in rows)
 
 
 def _children(pid: int) -> set[int]:

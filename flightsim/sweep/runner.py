@@ -141,6 +141,7 @@ def run_sweep(spec: SweepSpec, out: Path, resume: bool = False, scheduler: str |
               workers: int | None = None, progress: bool = False, block: int | None = None,
               report: bool = True) -> Outcome:
     """Run ``spec`` into folder ``out`` (results.csv, report.html); see the module text."""
+    from flightsim.cli import Stopped, stop_received
     from flightsim.sweep.results import ResultsFile
 
     if out.exists() and not out.is_dir():
@@ -154,6 +155,8 @@ def run_sweep(spec: SweepSpec, out: Path, resume: bool = False, scheduler: str |
     outcome = Outcome(len(cases), n_todo, 0)
     with _progress(progress, n_todo, f"sweep {spec.name}") as advance, _executor(tasks, scheduler, workers) as done:
         for res in done:
+            if (signum := stop_received()) is not None:  # a result finished after the signal may carry it as its error
+                raise Stopped(signum)
             rows = [row(spec, cols, cases[r.index], r.values, r.error) for r in res.results]
             results.append(rows)
             outcome.n_failed += sum(1 for r in res.results if r.error)

@@ -59,7 +59,10 @@ def wheel(tmp_path_factory) -> Path:
     cmd = [sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "-w", str(out), str(REPO)]
     if _setuptools_new_enough():
         cmd.insert(5, "--no-build-isolation")
-    res = subprocess.run(cmd, capture_output=True, text=True, timeout=1800)  # compiles the drivers: minutes on a busy machine
+    # the editable install compiled the drivers from these sources: the wheel copies them (setup.py checks
+    # their digest; test_editable_install_built_the_compiled_drivers checks that an install compiles them)
+    env = dict(os.environ, FLIGHTSIM_AOT_REUSE="1")
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=1800, env=env)
     assert res.returncode == 0, res.stdout + res.stderr
     (whl,) = out.glob("flightsim-*.whl")
     return whl

@@ -189,7 +189,7 @@ def _print_summary(s: dict) -> None:
     from rich.console import Console
     from rich.table import Table
 
-    con = Console()
+    con = Console(soft_wrap=True)  # a path stays on one line (tables keep their width)
     f = s["formation"]
     cap = f["capture_time_s"]
     con.print(f"flew {s['duration_s']:.1f} s ({s['frames']} frames) in {s['wall_s']:.2f} s wall; "

@@ -79,7 +79,7 @@ def _print_table(cfg, qbar: float, rows: list[dict], written: list[Path]) -> Non
     from rich.console import Console
     from rich.table import Table
 
-    console = Console(highlight=False)
+    console = Console(highlight=False, soft_wrap=True)  # a path or setting stays on one line
     names = list(dict.fromkeys(r["test"] for r in rows))
     grid = Table(title=f"OMCT of {cfg.name} with the {cfg.plant.model} plant at {qbar:g} psf",
                  caption="gain / phase (deg) per test; * = an axis touched a clamp or stop during the fit",

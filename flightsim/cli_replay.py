@@ -287,7 +287,7 @@ def _print_summary(history, stream, run, paths, plot) -> None:
     from rich.console import Console
     from rich.table import Table
 
-    console = Console()
+    console = Console(soft_wrap=True)  # a path stays on one line (tables keep their width)
     grid = Table(title=f"replay of {history} ({stream.n_frames} frames at {1.0 / stream.dt_s:.4g} Hz)",
                  caption="θ: commanded pitch (deg); clamped, held, fault: frames; corr, gain: cab a_z against "
                          "aircraft a_z", box=box.SIMPLE_HEAD)

@@ -104,7 +104,7 @@ def register(app: typer.Typer) -> None:
         """Trim in steady wings-level flight (JSBSim's trim) and print the state."""
         from rich.console import Console
 
-        console = Console(highlight=False)
+        console = Console(highlight=False, soft_wrap=True)  # a path or setting stays on one line
         if do_sweep:
             if ktas is not None or alt_ft is not None:
                 raise FlightsimError("--sweep takes no --ktas/--alt-ft (it covers the envelope grid)")

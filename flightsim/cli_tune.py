@@ -62,7 +62,7 @@ def run_tune(history: str, algorithm: str, objective: str, constraints: list[str
 def _print_result(history: str, res, out: Path | None) -> None:
     from rich.console import Console
 
-    console = Console(highlight=False)
+    console = Console(highlight=False, soft_wrap=True)  # a path or setting stays on one line
     params = ", ".join(f"{k} = {v:.4g}" for k, v in res.params.items())
     console.print(f"tune on {history}: {res.evaluations} runs in {res.generations} generations")
     console.print(f"best: {params}")

@@ -215,9 +215,10 @@ def _assert_same_table(written: FrameTable, expected: FrameTable) -> None:
 @pytest.mark.parametrize("suffix", [".csv", ".mcap"])
 def test_one_config_to_a_file_is_the_in_process_replay(tmp_path, capsys, suffix):
     hist = _make_history(tmp_path, "h.csv", HISTORY)
-    out = tmp_path / f"run{suffix}"
+    out = tmp_path / ("a_folder_name_long_enough_to_pass_eighty_columns_" * 2) / f"run{suffix}"
+    out.parent.mkdir()
     assert main(["replay", str(hist), "-c", "fc1/af1-1", "--out", str(out)]) == 0
-    assert "wrote" in capsys.readouterr().out
+    assert f"wrote {out}\n" in capsys.readouterr().out  # whole, on one line: a user copies it
     table = read_history(out)
     history = read_history(hist)
     assert table.n_frames == history.n_frames

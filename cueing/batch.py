@@ -32,7 +32,7 @@ from cueing.plant.kernel import WY, plant_block_load, plant_block_step, plant_bl
 
 
 @nb.njit(**KERNEL)
-def _loop_frame(w, n, a_in, k, nmax, noisy):
+def _loop_frame(w, n, a_in, k, nmax, noise):
     """Frame k of lanes 0 .. n-1 with their plants in the block workspace: the
     core reads the aircraft inputs ``a_in`` (5) and the plants' sensors
     (``WY``), is reset at k == 0, commands; the fidelity sums ``M`` take the
@@ -66,7 +66,7 @@ def _loop_frame(w, n, a_in, k, nmax, noisy):
         clamped = (th <= w[P.pitch_min_deg + i]) | (th >= w[P.pitch_max_deg + i])
         w[M.frames_pitch_clamped + i] += 1.0 if clamped else 0.0
         w[M.frames_fault + i] += w[O.fault + i]
-    plant_block_step(w, n, O.pitch_cmd_v, O.roll_cmd_v, O.yaw_cmd_v, k, nmax, noisy)
+    plant_block_step(w, n, O.pitch_cmd_v, O.roll_cmd_v, O.yaw_cmd_v, k, nmax, noise)
 
 
 @nb.njit(**KERNEL)
@@ -95,9 +95,9 @@ def closed_loop_frame(w, n, PP, PS, Y, i0, a_in, k):
     drivers run (``_loop_frame``), with the plants loaded from and stored to
     their rows around it.
     """
-    nmax, noisy = plant_block_load(w, PP, PS, i0, n)
+    nmax, noise = plant_block_load(w, PP, PS, i0, n)
     _plant_outputs_load(w, Y, i0, n)
-    _loop_frame(w, n, a_in, k, nmax, noisy)
+    _loop_frame(w, n, a_in, k, nmax, noise)
     plant_block_store(w, PS, i0, n)
     _plant_outputs_store(w, Y, i0, n)
 
@@ -131,7 +131,7 @@ def _closed_loop_block(P_rows, PP, S_rows, PS, Y, inputs, out, fb, metrics, k0, 
             plant_output(PP[i0 + i] if PP.shape[0] > 1 else PP[0], PS[i0 + i], 0, Y[i0 + i])
         for c in range(N_METRICS):
             w[M[0] + c * LANES + i] = metrics[i0 + i, c]
-    nmax, noisy = plant_block_load(w, PP, PS, i0, n)
+    nmax, noise = plant_block_load(w, PP, PS, i0, n)
     _plant_outputs_load(w, Y, i0, n)
     record = out.shape[1] == inputs.shape[0]
     for kk in range(inputs.shape[0]):
@@ -139,7 +139,7 @@ def _closed_loop_block(P_rows, PP, S_rows, PS, Y, inputs, out, fb, metrics, k0, 
             for i in range(n):
                 for c in range(N_PLANT_OUT):
                     fb[i0 + i, kk, c] = w[WY + c * LANES + i]
-        _loop_frame(w, n, inputs[kk], k0 + kk, nmax, noisy)
+        _loop_frame(w, n, inputs[kk], k0 + kk, nmax, noise)
         if record:
             for i in range(n):
                 core_outputs(w, i, out[i0 + i, kk])
@@ -325,7 +325,7 @@ def _closed_loop_record_block(P_rows, PP, S_rows, PS, Y, inputs, out_at, out, fb
     core_load(w, P_rows, S_rows, i0, n)
     for i in range(n):
         plant_output(PP[i0 + i] if PP.shape[0] > 1 else PP[0], PS[i0 + i], 0, Y[i0 + i])
-    nmax, noisy = plant_block_load(w, PP, PS, i0, n)
+    nmax, noise = plant_block_load(w, PP, PS, i0, n)
     _plant_outputs_load(w, Y, i0, n)
     n_out, n_lim_out = out_at.shape[0], lim_out_at.shape[0]
     stage = np.empty((n_out + fb_at.shape[0], RECORD_FRAMES, LANES))
@@ -339,7 +339,7 @@ def _closed_loop_record_block(P_rows, PP, S_rows, PS, Y, inputs, out_at, out, fb
         if bounded:
             hit[:] = False
             _bounds_hit(w, lim_fb_at, lo, hi, n_lim_out, i0, n, hit)
-        _loop_frame(w, n, inputs[kk], kk, nmax, noisy)
+        _loop_frame(w, n, inputs[kk], kk, nmax, noise)
         _record_stage(w, out_at, stage, 0, q, n)
         if bounded:
             _bounds_hit(w, lim_out_at, lo, hi, 0, i0, n, hit)

@@ -11,6 +11,7 @@ from cueing.plant import (
     N_OUT, OUT_ACCEL_MEAS_V, PlantConfig, SensorConfig, build_plant, normal_pair, plant_output,
     plant_step,
 )
+from cueing.plant.layout import NOISE_LANES, NOISE_SHARED
 
 DT = 0.01
 
@@ -189,22 +190,30 @@ def test_normal_pair_is_standard_normal_and_white():
     assert np.all(np.isfinite(a)) and np.abs(a).max() < 7.0
 
 
-def test_block_plants_compute_what_single_plants_compute():
+def _drifting(seed, model="rigid-beam", noise_v_rms=0.0):
+    return build_plant(PlantConfig(model=model, sensor=SensorConfig(noise_v_rms=noise_v_rms, drift_v_per_sqrt_s=1e-4,
+                                                                    seed=seed)), DT)
+
+
+@pytest.mark.parametrize("plants, how", [
+    ([noisy(5), noisy(5, "identified"), noisy(9), noisy(5, "lti"), _drifting(2)] * 3, NOISE_LANES),
+    ([noisy(7), _drifting(7, "identified", 1e-3), noisy(7, "lti"), _drifting(7)] * 4, NOISE_SHARED),
+], ids=["seeds-per-lane", "one-seed"])
+def test_block_plants_compute_what_single_plants_compute(plants, how):
     """plant_block_step (lanes of a workspace, vectorised) against plant_step per row, bit for bit:
-    mixed models, seeds and noise, drift, more lanes than one vector."""
+    mixed models and noise, drift, more lanes than one vector; seeds that differ between lanes
+    (each lane draws) or one seed for all (one draw per frame serves every lane)."""
     from cueing.core import new_block
     from cueing.layout import LANES
     from cueing.plant.kernel import WY, plant_block_load, plant_block_step, plant_block_store
 
-    plants = [noisy(5), noisy(5, "identified"), noisy(9), noisy(5, "lti"),
-              build_plant(PlantConfig(sensor=SensorConfig(noise_v_rms=0.0, drift_v_per_sqrt_s=1e-4, seed=2)), DT)]
-    plants = plants * 3
     pp = np.stack([p.params for p in plants])
     ps = np.stack([p.initial_state() for p in plants])
     ps_rows = ps.copy()
     n = len(plants)
     w = new_block()
     nmax, noisy_any = plant_block_load(w, pp, ps, 0, n)
+    assert noisy_any == how
     cmd = np.array([0, 1, 2]) * LANES  # three slots of lanes at the start of the workspace hold the commands
     out = np.zeros(N_OUT)
     for k in range(300):

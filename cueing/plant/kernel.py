@@ -118,10 +118,9 @@ def _servos(p, po, s, so, st, pitch_cmd_v, roll_cmd_v, yaw_cmd_v):
 
 
 @njit(**LANE)
-def _drift_and_noise(p, po, s, so, st, index):
-    """Steps the drift random walk by drift sqrt(dt) N(0,1) and returns the white
-    noise sample (volts) of sample ``index``: normal_pair(seed, index)."""
-    n1, n2 = normal_pair(p[po + P_SEED * st], index)
+def _drift_and_noise(p, po, s, so, st, n1, n2):
+    """Steps the drift random walk by drift sqrt(dt) n2 and returns the white
+    noise sample noise n1 (volts); (n1, n2) = normal_pair(seed, sample index)."""
     s[so + S_DRIFT_V * st] += p[po + P_DRIFT_STEP_V * st] * n2
     return p[po + P_NOISE_V * st] * n1
 
@@ -226,7 +225,8 @@ def plant_step(pp, ps, pitch_cmd_v, roll_cmd_v, yaw_cmd_v, frame_index, out):
     """
     _servos(pp, 0, ps, 0, 1, pitch_cmd_v, roll_cmd_v, yaw_cmd_v)
     _lti_step(pp, ps, pitch_cmd_v)
-    white_v = _drift_and_noise(pp, 0, ps, 0, 1, frame_index + 1)
+    n1, n2 = normal_pair(pp[P_SEED], frame_index + 1)
+    white_v = _drift_and_noise(pp, 0, ps, 0, 1, n1, n2)
     _outputs(pp, 0, ps, 0, 1, white_v, _lti_output(pp, ps), out, 0, 1)
 
 
@@ -266,11 +266,13 @@ def _lti_block(w, n, nmax, step):
 
 
 @njit(**LANE)
-def plant_block_step(w, n, pitch_v, roll_v, yaw_v, frame_index, nmax, noisy):
+def plant_block_step(w, n, pitch_v, roll_v, yaw_v, frame_index, nmax, noise):
     """``plant_step`` for lanes 0 .. n-1 of block workspace ``w``: commands at
     w[pitch_v + i] etc., outputs of sample ``frame_index + 1`` to ``WY``.
     ``nmax``: the largest accelerometer-path order of the block's lanes;
-    ``noisy``: False when no lane has noise or drift (then none is drawn)."""
+    ``noise``: NOISE_OFF, NOISE_LANES or NOISE_SHARED (``plant_block_load``):
+    with one seed for the block, one normal_pair serves every lane (the same
+    bits as drawing it lane by lane)."""
     for i in range(n):
         _servos(w, WP + i, w, WS + i, LANES, w[pitch_v + i], w[roll_v + i], w[yaw_v + i])
     if nmax > 0:
@@ -278,9 +280,15 @@ def plant_block_step(w, n, pitch_v, roll_v, yaw_v, frame_index, nmax, noisy):
     else:
         for i in range(n):
             w[WT_DYN_V + i] = 0.0
-    if noisy:
+    if noise == NOISE_SHARED:
+        n1, n2 = normal_pair(w[WP + P_SEED * LANES], frame_index + 1)
         for i in range(n):
-            white_v = _drift_and_noise(w, WP + i, w, WS + i, LANES, frame_index + 1)
+            white_v = _drift_and_noise(w, WP + i, w, WS + i, LANES, n1, n2)
+            _outputs(w, WP + i, w, WS + i, LANES, white_v, w[WT_DYN_V + i], w, WY + i, LANES)
+    elif noise == NOISE_LANES:
+        for i in range(n):
+            n1, n2 = normal_pair(w[WP + P_SEED * LANES + i], frame_index + 1)
+            white_v = _drift_and_noise(w, WP + i, w, WS + i, LANES, n1, n2)
             _outputs(w, WP + i, w, WS + i, LANES, white_v, w[WT_DYN_V + i], w, WY + i, LANES)
     else:
         for i in range(n):
@@ -290,10 +298,11 @@ def plant_block_step(w, n, pitch_v, roll_v, yaw_v, frame_index, nmax, noisy):
 @njit(**LANE)
 def plant_block_load(w, PP, PS, i0, n):
     """Lanes 0 .. n-1 take plants i0 ..: parameters PP (row i0 + i, or row 0 for
-    all when PP has one row) and state PS. Returns (nmax, noisy) for
+    all when PP has one row) and state PS. Returns (nmax, noise) for
     ``plant_block_step``."""
     nmax = 0
     noisy = False
+    shared = True
     for i in range(n):
         pp = PP[i0 + i] if PP.shape[0] > 1 else PP[0]
         for r in range(N_PARAMS):
@@ -302,7 +311,8 @@ def plant_block_load(w, PP, PS, i0, n):
             w[WS + r * LANES + i] = PS[i0 + i, r]
         nmax = max(nmax, np.int64(pp[P_ACC_N]))
         noisy = noisy | (pp[P_NOISE_V] != 0.0) | (pp[P_DRIFT_STEP_V] != 0.0)
-    return nmax, noisy
+        shared = shared & (pp[P_SEED] == w[WP + P_SEED * LANES])
+    return nmax, (NOISE_SHARED if shared else NOISE_LANES) if noisy else NOISE_OFF
 
 
 @njit(**LANE)

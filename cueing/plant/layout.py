@@ -96,5 +96,10 @@ WP = CORE_BLOCK_LEN                   # parameter k of lane i at WP + k LANES + 
 WS = WP + N_PARAMS * LANES            # state
 WY = WS + N_STATE * LANES             # outputs (the sensors the next core frame reads)
 WT_DYN_V = WY + N_OUT * LANES         # scratch: accelerometer-path output of "lti"/"identified"
+
+# How a block draws its sensor noise (plant_block_load decides, plant_block_step draws)
+NOISE_OFF = 0      # no lane has noise or drift: nothing drawn
+NOISE_LANES = 1    # each lane draws normal_pair(its seed, n)
+NOISE_SHARED = 2   # every lane has the same seed: one normal_pair(seed, n) per frame serves them all
 PLANT_BLOCK_LEN = PLANT_SLOTS * LANES
 BLOCK_LEN = CORE_BLOCK_LEN + PLANT_BLOCK_LEN  # float64 values of one closed-loop block workspace

@@ -268,14 +268,19 @@ def _flightsim() -> list[str]:
     return [str(script)] if script.exists() else [sys.executable, "-m", "flightsim.cli"]
 
 
-def test_an_interrupted_sweep_leaves_valid_results_that_resume_completes(tmp_path):
-    hist = _history(tmp_path / "long.csv", frames=60 * 60)
-    spec = _spec_file(tmp_path, f"""histories = ["{hist}"]
+def _one_case_blocks(folder: Path, hist: Path, steps: int) -> Path:
+    """A spec of ``steps`` AF1 cases over heave.kp, one case per block (each block a separate result)."""
+    return _spec_file(folder, f"""histories = ["{hist}"]
 configs = ["fc1/af1-1"]
 block_configs = 1
 [grid]
-"heave.kp" = {{ from = 0.5, to = 5.0, steps = 40 }}
+"heave.kp" = {{ from = 0.5, to = 5.0, steps = {steps} }}
 """)
+
+
+def test_an_interrupted_sweep_leaves_valid_results_that_resume_completes(tmp_path):
+    hist = _history(tmp_path / "long.csv", frames=60 * 60)
+    spec = _one_case_blocks(tmp_path, hist, 40)
     out = tmp_path / "out"
     cmd = _flightsim() + ["sweep", str(spec), "--out", str(out), "--workers", "1", "--no-report", "-q"]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -317,12 +322,7 @@ def test_a_signal_that_a_library_turns_into_an_error_still_stops_the_sweep(tmp_p
         return run(task)
 
     monkeypatch.setattr(task_mod, "_run", run_or_swallow)
-    spec = _spec_file(tmp_path, f"""histories = ["{hist}"]
-configs = ["fc1/af1-1"]
-block_configs = 1
-[grid]
-"heave.kp" = {{ from = 0.5, to = 5.0, steps = 8 }}
-""")
+    spec = _one_case_blocks(tmp_path, hist, 8)
     out = tmp_path / "out"
     assert main(["sweep", str(spec), "--out", str(out), "--workers", "1", "--no-report", "-q"]) == 128 + signal.SIGINT
     assert len(calls) == 3

@@ -42,7 +42,6 @@ class optional_aot_build_ext(build_ext):
             self.warn(f"flightsim: {ext.name} not built ({type(exc).__name__}: {exc}); "
                       "every run will use numba's JIT (slower start)")
 
-
     def _copy_current(self, ext) -> bool:
         """Copy the checkout's module when it reports the digest of these sources; False if there is none."""
         import cueing

@@ -108,6 +108,7 @@ def main(argv: list[str] | None = None) -> int:
             pass
         return EXIT_SIGNAL_BASE + signal.SIGPIPE
     finally:
+        _received.clear()  # a library call after this run (in the same process) is not stopped by its signal
         for sig, old in handlers.items():
             signal.signal(sig, old)
 

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from flightsim.cli import main
+from flightsim.cli import main, stop_received
 from flightsim.errors import FlightsimError
 from flightsim.sweep.runner import load_sources, plan, run_sweep
 from flightsim.sweep.spec import PLANTS, load_spec, parse_spec
@@ -326,6 +326,7 @@ def test_a_signal_that_a_library_turns_into_an_error_still_stops_the_sweep(tmp_p
     out = tmp_path / "out"
     assert main(["sweep", str(spec), "--out", str(out), "--workers", "1", "--no-report", "-q"]) == 128 + signal.SIGINT
     assert len(calls) == 3
+    assert stop_received() is None  # the run is over: a later sweep in this process is not stopped by its signal
     rows = _rows(out)
     assert len(rows) == 2 and all(r["status"] == "ok" for r in rows)
 

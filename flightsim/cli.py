@@ -98,6 +98,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return _run(argv)
     except (Stopped, KeyboardInterrupt) as exc:
+        from maneuvers.atomic import discard_open
+
+        discard_open()  # a temporary the signal caught before its writer's try
         signum = exc.signum if isinstance(exc, Stopped) else signal.SIGINT
         _say("interrupted" if signum == signal.SIGINT else "terminated")
         return EXIT_SIGNAL_BASE + signum

@@ -4,7 +4,9 @@ A file for ``DIR/NAME`` is written as ``DIR/.NAME.flightsim-tmp-PID`` (PID = the
 writing process) and ``os.replace``d over ``DIR/NAME`` only once complete, so a
 reader never sees a partial file and an existing target stays untouched until
 then.  Any exception (including the CLI's signal exceptions) removes the
-temporary.  A process killed outright (SIGKILL, power loss) cannot clean up;
+temporary; a signal that lands between a temporary's creation and its owner's
+``try`` is covered by :func:`discard_open`, which the CLI calls when a signal
+ends the run.  A process killed outright (SIGKILL, power loss) cannot clean up;
 the next writer to the same target removes every temporary of that name whose
 process is gone.
 """
@@ -17,6 +19,8 @@ from pathlib import Path
 
 TMP_MARK = ".flightsim-tmp-"
 """Infix of every temporary name: ``.NAME`` + TMP_MARK + PID."""
+
+_open: set[Path] = set()  # this process's temporaries not yet committed or discarded
 
 
 def temp_path(path: Path, pid: int | None = None) -> Path:
@@ -32,6 +36,20 @@ def _alive(pid: int) -> bool:
     except PermissionError:  # exists, owned by someone else
         return True
     return True
+
+
+def discard_open() -> list[Path]:
+    """Remove every temporary this process created and has not committed or discarded; return them.
+
+    For the end of a run stopped by a signal: the signal's exception can be raised after a
+    temporary is created and before the code that owns it has entered its ``try``."""
+    removed = []
+    for tmp in list(_open):
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+            removed.append(tmp)
+        _open.discard(tmp)
+    return removed
 
 
 def remove_stale(path: Path) -> list[Path]:
@@ -66,12 +84,14 @@ class AtomicFile:
         self.tmp = temp_path(self.path)
         remove_stale(self.path)
         self.file = None
+        _open.add(self.tmp)
         try:
             fd = os.open(self.tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
             self.file = os.fdopen(fd, "wb")
         except BaseException:
-            if self.file is None and self.tmp.exists():
+            if self.file is None:
                 self.tmp.unlink(missing_ok=True)
+                _open.discard(self.tmp)
             raise
 
     def write(self, data: bytes) -> int:
@@ -83,6 +103,7 @@ class AtomicFile:
         os.fsync(self.file.fileno())
         self.file.close()
         os.replace(self.tmp, self.path)
+        _open.discard(self.tmp)
         return self.path
 
     def discard(self) -> None:
@@ -90,6 +111,7 @@ class AtomicFile:
         with contextlib.suppress(OSError):
             self.file.close()
         self.tmp.unlink(missing_ok=True)
+        _open.discard(self.tmp)
 
     def __enter__(self) -> AtomicFile:
         return self

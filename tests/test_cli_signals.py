@@ -141,3 +141,25 @@ def test_a_temporary_of_a_running_process_is_left_alone(tmp_path):
     finally:
         sleeper.kill()
         sleeper.wait()
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".mcap"])
+def test_a_signal_between_a_temporary_and_its_writer_leaves_nothing(tmp_path, long_history, monkeypatch, suffix):
+    """The signal's exception raised just after a temporary is created, before the writer that owns
+    it has entered its try (a window no subprocess timing hits reliably): the run still ends with
+    nothing written."""
+    import maneuvers.io as io_mod
+    from flightsim.cli import Stopped, main
+    from maneuvers.atomic import AtomicFile
+
+    class SignalledAfterCreating(AtomicFile):
+        def __init__(self, path):
+            super().__init__(path)
+            assert self.tmp.exists()
+            raise Stopped(signal.SIGINT)
+
+    monkeypatch.setattr(io_mod, "AtomicFile", SignalledAfterCreating)
+    out_dir = tmp_path / "out"
+    out_dir.mkdir()
+    assert main(["replay", str(long_history), "--out", str(out_dir / f"run{suffix}")]) == 128 + signal.SIGINT
+    assert list(out_dir.iterdir()) == []

@@ -157,6 +157,7 @@ def _reduce_ser(x, xc, sxx, cab, cmd, accel_filt_g, pitch, ft_to_m, th_mps2, b, 
     for i in range(cab.shape[0]):
         _reduce_row(i, x, xc, sxx, cab, cmd, accel_filt_g, pitch, ft_to_m, th_mps2, b, a, zi, m, dt_s, out)
 
+
 def reductions(x, cab, cmd, accel_filt_g, pitch, *, ft_to_m: float, threshold_mps2: float,
                b, a, zi, max_lag_frames: int, dt_s: float, parallel: bool | None = None) -> tuple[np.ndarray, float]:
     """(n_configs, len(REDUCTIONS)) reductions and S_xx.

@@ -38,18 +38,15 @@ def _alive(pid: int) -> bool:
     return True
 
 
-def discard_open() -> list[Path]:
-    """Remove every temporary this process created and has not committed or discarded; return them.
+def discard_open() -> None:
+    """Remove every temporary this process created and has not committed or discarded.
 
     For the end of a run stopped by a signal: the signal's exception can be raised after a
     temporary is created and before the code that owns it has entered its ``try``."""
-    removed = []
     for tmp in list(_open):
         with contextlib.suppress(OSError):
             os.unlink(tmp)
-            removed.append(tmp)
         _open.discard(tmp)
-    return removed
 
 
 def remove_stale(path: Path) -> list[Path]:

@@ -120,7 +120,7 @@ def _servos(p, po, s, so, st, pitch_cmd_v, roll_cmd_v, yaw_cmd_v):
 @njit(**LANE)
 def _drift_and_noise(p, po, s, so, st, n1, n2):
     """Steps the drift random walk by drift sqrt(dt) n2 and returns the white
-    noise sample noise n1 (volts); (n1, n2) = normal_pair(seed, sample index)."""
+    noise sample noise_rms n1 (volts); (n1, n2) = normal_pair(seed, sample index)."""
     s[so + S_DRIFT_V * st] += p[po + P_DRIFT_STEP_V * st] * n2
     return p[po + P_NOISE_V * st] * n1
 

@@ -225,8 +225,15 @@ def test_dead_peer_fades_to_neutral_without_waiting(server):
 def test_lost_heartbeats_fade_although_feedback_comes(server):
     proxy = Proxy(server[0], drop_msgid=0)   # HEARTBEAT is message 0
     c = client(proxy.port, heartbeat_timeout_s=0.2)
+
+    def paced(*a):
+        # a loopback frame takes well under 1 ms: 240 of them could end before the 0.2 s
+        # timeout passes in wall time, so they are paced to 5 ms (the timeout falls near frame 40)
+        time.sleep(0.005)
+        c.closed_loop_chunk(*a)
+
     try:
-        out, _ = run(c.closed_loop_chunk, inputs(4.0))
+        out, _ = run(paced, inputs(4.0))
     finally:
         c.close()
         proxy.close()

@@ -91,7 +91,7 @@ def _running(w, i):
 
 
 @nb.njit(**LANE)
-def _af_loop(w, i):
+def _af_loop(w, i, calibrating):
     """Heave, acceleration-feedback loop (steps 1-5, eqs. 4.2-4.5).
 
     Accelerometer bias: the mean of the samples at J = J0, J0 + stride, ...,
@@ -101,6 +101,8 @@ def _af_loop(w, i):
     tau_OL s/(tau_OL s + 1) (Euler). Error ERR = g Sc1 (AZPOUTHIOL -
     ACC_FILT_SCALE), IERR = (1/s) ERR (AB2; with anti-windup not while it
     pushes the pitch command into its clamp).
+    ``calibrating`` False (every lane of the block past its last bias sample,
+    J > JLAST) leaves out the bias window's arithmetic, which then changes nothing.
     """
     a = _running(w, i)
     azp = w[S.good + 2 * LANES + i]
@@ -108,18 +110,21 @@ def _af_loop(w, i):
     accv = w[S.good + 8 * LANES + i]
     dt = w[P.dt_s + i]
     j = w[S.frame_j + i]
-    j0 = w[P.bias_j0 + i]
     jlast = w[P.bias_jlast + i]
-    stride = w[P.bias_stride + i]
     # 1. bias samples (summed left to right), their mean at the last one
-    k = j - j0
-    sample = (j >= j0) & (j <= jlast) & (np.floor(k / stride) * stride == k)
-    bias_sum_prev = w[S.bias_sum_v + i]
-    bias_sum = bias_sum_prev + accv if sample else bias_sum_prev
-    _keep(w, S.bias_sum_v + i, bias_sum, a)
-    bias_prev = w[S.acc_bias_v + i]
-    bias = bias_sum / w[P.bias_n + i] if a & (j == jlast) else bias_prev
-    w[S.acc_bias_v + i] = bias
+    if calibrating:
+        j0 = w[P.bias_j0 + i]
+        stride = w[P.bias_stride + i]
+        k = j - j0
+        sample = (j >= j0) & (j <= jlast) & (np.floor(k / stride) * stride == k)
+        bias_sum_prev = w[S.bias_sum_v + i]
+        bias_sum = bias_sum_prev + accv if sample else bias_sum_prev
+        _keep(w, S.bias_sum_v + i, bias_sum, a)
+        bias_prev = w[S.acc_bias_v + i]
+        bias = bias_sum / w[P.bias_n + i] if a & (j == jlast) else bias_prev
+        w[S.acc_bias_v + i] = bias
+    else:
+        bias = w[S.acc_bias_v + i]
     # 2. low-pass derivative with the previous frame's ACCZ
     lpbf = w[P.lpbf_rad_s + i]
     acc_filt_prev = w[S.acc_filt_g + i]
@@ -133,7 +138,10 @@ def _af_loop(w, i):
     _keep(w, S.acc_filt_g + i, acc_filt, run)
     _keep(w, S.afdot_prev_gps + i, afdot, run)
     acc_scale_prev = w[S.acc_filt_scale_g + i]
-    acc_scale = 0.0 if j < jlast else (acc_filt + 1.0 if j > jlast else acc_scale_prev)
+    if calibrating:
+        acc_scale = 0.0 if j < jlast else (acc_filt + 1.0 if j > jlast else acc_scale_prev)
+    else:
+        acc_scale = acc_filt + 1.0
     acc_scale = acc_scale if a else acc_scale_prev
     w[S.acc_filt_scale_g + i] = acc_scale
     azp_gs = (azp / G_FPS2 + 1.0) / w[P.sc1 + i]
@@ -159,14 +167,16 @@ def _af_loop(w, i):
 
 
 @nb.njit(**LANE)
-def _heave(w, i):
+def _heave(w, i, washout_sos):
     """Gain schedule (step 7, Section 5.5.2), heave command and in-loop washout
     (steps 8, 11). Schedule: the line through (qbar_lo, LO) and (qbar_hi, HI),
     held above qbar_hi, unchanged at exactly qbar_hi; KP for AF, AZSCALE for CW.
     AMOTZ = Sc2 a_z (CW) or Sc2 (KP ERR + KI IERR) (AF);
     a_zHF = tau_IL s/(tau_IL s + 1) AMOTZ (order 1, Euler) or the order-2/3
     washout (Tustin). The state starts at the first input unless the listing's
-    start-up is chosen. Writes KP, AZSCALE, AMOTZ, a_zHF and ERR to the outputs."""
+    start-up is chosen. Writes KP, AZSCALE, AMOTZ, a_zHF and ERR to the outputs.
+    ``washout_sos`` False (no lane of the block has an order-2/3 washout) runs the
+    order-1 washout only."""
     a = _running(w, i)
     azp = w[S.good + 2 * LANES + i]
     qbar = w[S.good + 4 * LANES + i]
@@ -187,23 +197,27 @@ def _heave(w, i):
     dt = w[P.dt_s + i]
     amotz = sc2 * (err * kp + w[S.ierr_fps2s + i] * w[P.ki_per_s + i]) if feedback else sc2 * azp
     pending = w[S.zhp_pending + i] != 0.0
-    sos = w[P.z_washout_order + i] > 1.0
-    s0, s1, s2 = sos_settle(w, P.z_sos + i, LANES, amotz)
-    z0 = s0 if pending else w[S.z_wash + i]
-    z1 = s1 if pending else w[S.z_wash + LANES + i]
-    z2 = s2 if pending else w[S.z_wash + 2 * LANES + i]
-    y_sos, z0, z1, z2 = sos_step(w, P.z_sos + i, LANES, z0, z1, z2, amotz)
-    _keep(w, S.z_wash + i, z0, a & sos)
-    _keep(w, S.z_wash + LANES + i, z1, a & sos)
-    _keep(w, S.z_wash + 2 * LANES + i, z2, a & sos)
     zf = euler_lag(amotz if pending else w[S.zhifilt_fps2 + i], amotz, w[P.tau_il_s + i], dt)
-    _keep(w, S.zhifilt_fps2 + i, zf, a & (not sos))
+    if washout_sos:
+        sos = w[P.z_washout_order + i] > 1.0
+        s0, s1, s2 = sos_settle(w, P.z_sos + i, LANES, amotz)
+        z0 = s0 if pending else w[S.z_wash + i]
+        z1 = s1 if pending else w[S.z_wash + LANES + i]
+        z2 = s2 if pending else w[S.z_wash + 2 * LANES + i]
+        y_sos, z0, z1, z2 = sos_step(w, P.z_sos + i, LANES, z0, z1, z2, amotz)
+        _keep(w, S.z_wash + i, z0, a & sos)
+        _keep(w, S.z_wash + LANES + i, z1, a & sos)
+        _keep(w, S.z_wash + 2 * LANES + i, z2, a & sos)
+        _keep(w, S.zhifilt_fps2 + i, zf, a & (not sos))
+        w[O.azhf_fps2 + i] = y_sos if sos else amotz - zf
+    else:
+        _keep(w, S.zhifilt_fps2 + i, zf, a)
+        w[O.azhf_fps2 + i] = amotz - zf
     _keep(w, S.zhp_pending + i, 0.0, a)
     w[O.kp + i] = kp
     w[O.sc2 + i] = sc2
     w[O.err_fps2 + i] = err
     w[O.amotz_fps2 + i] = amotz
-    w[O.azhf_fps2 + i] = y_sos if sos else amotz - zf
 
 
 @nb.njit(**LANE)
@@ -250,22 +264,27 @@ def _tilt(w, i, coordinate):
 
 
 @nb.njit(**LANE)
-def _sway_roll(w, i):
+def _sway_roll(w, i, washout_sos):
     """Sway washout (step 11): AYPOUTHI = tau s/(tau s + 1) AMOTY (order 1,
     Euler) or the order-2/3 washout (Tustin). Roll rate cue (steps 11, 12):
-    PMOTCUE = tau s/(tau s + 1) PBMOT (Euler) times the roll soft-limit factor."""
+    PMOTCUE = tau s/(tau s + 1) PBMOT (Euler) times the roll soft-limit factor.
+    ``washout_sos`` as in ``_heave``."""
     a = _running(w, i)
     dt = w[P.dt_s + i]
     amoty = w[P.ay_scale + i] * w[S.good + LANES + i]
-    sos = w[P.y_washout_order + i] > 1.0
-    y_sos, z0, z1, z2 = sos_step(w, P.y_sos + i, LANES, w[S.y_wash + i], w[S.y_wash + LANES + i],
-                                 w[S.y_wash + 2 * LANES + i], amoty)
-    _keep(w, S.y_wash + i, z0, a & sos)
-    _keep(w, S.y_wash + LANES + i, z1, a & sos)
-    _keep(w, S.y_wash + 2 * LANES + i, z2, a & sos)
     yf = euler_lag(w[S.yhifilt_fps2 + i], amoty, w[P.tau_hp_y_s + i], dt)
-    _keep(w, S.yhifilt_fps2 + i, yf, a & (not sos))
-    w[T.ayhf_fps2 + i] = y_sos if sos else amoty - yf
+    if washout_sos:
+        sos = w[P.y_washout_order + i] > 1.0
+        y_sos, z0, z1, z2 = sos_step(w, P.y_sos + i, LANES, w[S.y_wash + i], w[S.y_wash + LANES + i],
+                                     w[S.y_wash + 2 * LANES + i], amoty)
+        _keep(w, S.y_wash + i, z0, a & sos)
+        _keep(w, S.y_wash + LANES + i, z1, a & sos)
+        _keep(w, S.y_wash + 2 * LANES + i, z2, a & sos)
+        _keep(w, S.yhifilt_fps2 + i, yf, a & (not sos))
+        w[T.ayhf_fps2 + i] = y_sos if sos else amoty - yf
+    else:
+        _keep(w, S.yhifilt_fps2 + i, yf, a)
+        w[T.ayhf_fps2 + i] = amoty - yf
     pbmot = w[P.p_scale + i] * w[S.good + 3 * LANES + i]
     pf = euler_lag(w[S.phifilt_dps + i], pbmot, w[P.tau_hp_p_s + i], dt)
     _keep(w, S.phifilt_dps + i, pf, a)
@@ -366,47 +385,40 @@ def _positions(w, i):
 
 
 @nb.njit(**LANE)
-def _hold_input(w, n, c):
-    """Input ``c`` of every lane: an input sample that is non-finite, outside its
-    range or further than its per-frame jump bound (times the frames held in a
-    row + 1) from its last good value is replaced by that last good value."""
-    for i in range(n):
-        x = w[U.ax_fps2 + c * LANES + i]
-        good = w[S.good + c * LANES + i]
-        n_held = w[S.held_n + c * LANES + i]
-        # every comparison with NaN is false: non-finite is implausible too
-        ok = (x >= w[P.u_min + c * LANES + i]) & (x <= w[P.u_max + c * LANES + i]) & (
-            abs(x - good) <= w[P.u_jump + c * LANES + i] * (n_held + 1.0))
-        w[S.good + c * LANES + i] = x if ok else good
-        w[S.held_n + c * LANES + i] = 0.0 if ok else n_held + 1.0
-        held = w[T.held + i]
-        w[T.held + i] = held if ok else 1.0
+def _hold_input(w, i, c, b):
+    """Input ``c`` of lane ``i``: a sample that is non-finite, outside its range or
+    further than its per-frame jump bound (times the frames held in a row + 1)
+    from its last good value is replaced by that last good value. The bounds are
+    lane ``b``'s (``i``, or 0 when every lane of the block has the same). True if good."""
+    x = w[U.ax_fps2 + c * LANES + i]
+    good = w[S.good + c * LANES + i]
+    n_held = w[S.held_n + c * LANES + i]
+    # every comparison with NaN is false: non-finite is implausible too
+    ok = (x >= w[P.u_min + c * LANES + b]) & (x <= w[P.u_max + c * LANES + b]) & (
+        abs(x - good) <= w[P.u_jump + c * LANES + b] * (n_held + 1.0))
+    w[S.good + c * LANES + i] = x if ok else good
+    w[S.held_n + c * LANES + i] = 0.0 if ok else n_held + 1.0
+    return ok
 
 
 @nb.njit(**LANE)
-def _hold_inputs(w, n):
-    """Safety, inputs (``_hold_input`` for each, written out so that every loop
-    has constant offsets); held longer than hold_timeout_s, the fault latches
+def _hold_inputs(w, i, shared):
+    """Safety, inputs of lane ``i`` (``_hold_input`` for each, written out so that
+    every access has a constant offset; ``shared``: the block's lanes share their
+    bounds, read from lane 0). Held longer than hold_timeout_s, the fault latches
     (``T.to_latch``); ``T.to_fade`` marks the lanes whose fault path runs this frame."""
-    for i in range(n):
-        w[T.held + i] = 0.0
-    _hold_input(w, n, 0)
-    _hold_input(w, n, 1)
-    _hold_input(w, n, 2)
-    _hold_input(w, n, 3)
-    _hold_input(w, n, 4)
-    _hold_input(w, n, 5)
-    _hold_input(w, n, 6)
-    _hold_input(w, n, 7)
-    _hold_input(w, n, 8)
-    for i in range(n):
-        held = w[T.held + i] != 0.0
-        bad_s = w[S.bad_input_s + i] + w[P.dt_s + i] if held else 0.0
-        w[S.bad_input_s + i] = bad_s
-        faulted = w[S.fault + i] != 0.0
-        latch = held & (bad_s > w[P.hold_timeout_s + i]) & (not faulted)
-        w[T.to_latch + i] = 1.0 if latch else 0.0
-        w[T.to_fade + i] = 1.0 if latch | faulted else 0.0
+    b = 0 if shared else i
+    ok = (_hold_input(w, i, 0, b) & _hold_input(w, i, 1, b) & _hold_input(w, i, 2, b) & _hold_input(w, i, 3, b)
+          & _hold_input(w, i, 4, b) & _hold_input(w, i, 5, b) & _hold_input(w, i, 6, b) & _hold_input(w, i, 7, b)
+          & _hold_input(w, i, 8, b))
+    held = not ok
+    w[T.held + i] = 1.0 if held else 0.0
+    bad_s = w[S.bad_input_s + i] + w[P.dt_s + i] if held else 0.0
+    w[S.bad_input_s + i] = bad_s
+    faulted = w[S.fault + i] != 0.0
+    latch = held & (bad_s > w[P.hold_timeout_s + i]) & (not faulted)
+    w[T.to_latch + i] = 1.0 if latch else 0.0
+    w[T.to_fade + i] = 1.0 if latch | faulted else 0.0
 
 
 assert N_INPUTS == 9, "_hold_inputs writes out one call per input"
@@ -523,22 +535,43 @@ def core_frame(w, n):
     for lanes 0 .. n-1 of block workspace ``w``: reads the inputs ``U``,
     writes the outputs ``O``. One loop over the lanes per channel (each
     vectorises across configurations), then the fault path lane by lane."""
-    _hold_inputs(w, n)
+    if w[T.bounds_shared] != 0.0:
+        for i in range(n):
+            _hold_inputs(w, i, True)
+    else:
+        for i in range(n):
+            _hold_inputs(w, i, False)
     if w[T.tables_on] != 0.0:
         for i in range(n):
             _soft_limit_factors(w, i)
+    calibrating = False
     for i in range(n):
-        _af_loop(w, i)
-    for i in range(n):
-        _heave(w, i)
+        calibrating |= w[S.frame_j + i] <= w[P.bias_jlast + i]
+    if calibrating:
+        for i in range(n):
+            _af_loop(w, i, True)
+    else:
+        for i in range(n):
+            _af_loop(w, i, False)
+    sos = w[T.sos_any] != 0.0
+    if sos:
+        for i in range(n):
+            _heave(w, i, True)
+    else:
+        for i in range(n):
+            _heave(w, i, False)
     if w[T.tilt_any] != 0.0:
         for i in range(n):
             _tilt(w, i, True)
     else:
         for i in range(n):
             _tilt(w, i, False)
-    for i in range(n):
-        _sway_roll(w, i)
+    if sos:
+        for i in range(n):
+            _sway_roll(w, i, True)
+    else:
+        for i in range(n):
+            _sway_roll(w, i, False)
     for i in range(n):
         _rates(w, i)
     for i in range(n):
@@ -587,10 +620,16 @@ def core_load(w, P_rows, S_rows, i0, n):
     ``P_rows`` (N, N_PARAMS) and state rows ``S_rows`` (N, N_STATE)."""
     tables = 0.0
     tilt = 0.0
+    sos = 0.0
+    shared = 1.0
     for i in range(n):
         for r in range(N_PARAMS):
             w[P[0] + r * LANES + i] = P_rows[i0 + i, r]
         tilt = tilt if w[P.tilt_on + i] == 0.0 else 1.0
+        sos = sos if w[P.z_washout_order + i] <= 1.0 and w[P.y_washout_order + i] <= 1.0 else 1.0
+        for r in range(N_INPUTS):
+            for off in (P.u_min, P.u_max, P.u_jump):
+                shared = shared if w[off + r * LANES + i] == w[off + r * LANES] else 0.0
         for r in range(N_STATE):
             w[S[0] + r * LANES + i] = S_rows[i0 + i, r]
         for off in (P.tab_pitch_up, P.tab_pitch_down, P.tab_roll, P.tab_yaw):
@@ -601,6 +640,8 @@ def core_load(w, P_rows, S_rows, i0, n):
         w[T.f_yaw + i] = 1.0
     w[T.tables_on] = tables
     w[T.tilt_any] = tilt
+    w[T.sos_any] = sos
+    w[T.bounds_shared] = shared
 
 
 @nb.njit(**KERNEL)

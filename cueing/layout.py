@@ -233,6 +233,8 @@ SCRATCH = Region("T", (
     ("f_yaw", 1, ""),
     ("tables_on", 1, "lane 0: 1 when any lane of the block has a soft-limit table"),
     ("tilt_any", 1, "lane 0: 1 when any lane of the block has tilt coordination"),
+    ("sos_any", 1, "lane 0: 1 when any lane of the block has a heave or sway washout of order 2 or 3"),
+    ("bounds_shared", 1, "lane 0: 1 when every lane of the block has the same input bounds"),
     ("ayhf_fps2", 1, "AYPOUTHI, sway washout output"),
     ("pcue_dps", 1, "PMOTCUE, roll rate cue"),
     ("qdot_dps2", 1, "QDOTMOT within its limit"),

@@ -9,7 +9,7 @@ import numpy as np
 
 from cueing.batch import N_METRICS, reset_batch, run_closed_loop, run_open_loop, step_batch
 from cueing.core import compile_params
-from cueing.layout import N_INPUTS, N_OUTPUTS, N_STATE, U_ACCEL_MEAS_V, U_AZ_FPS2, U_QBAR_PSF
+from cueing.layout import N_INPUTS, N_OUTPUTS, N_STATE, OUTPUT_NAMES, U_ACCEL_MEAS_V, U_AZ_FPS2, U_QBAR_PSF
 from cueing.plant import N_OUT, build_plant
 from cueing.presets import load_config, preset_names
 from flightsim.replay import replay
@@ -107,3 +107,34 @@ def test_replay_of_several_configs_equals_replays_of_each():
     for cfg, tab in zip(cfgs, together):
         alone, _ = replay(h, [cfg])
         assert alone[0].equals(tab)
+
+
+def test_a_block_of_mixed_washouts_bounds_and_bias_windows_equals_single_runs():
+    """Lanes that take the block's general paths (an order-2 or 3 washout somewhere in the
+    block, bounds that differ between lanes, a lane still in its bias window) compute what
+    each configuration computes alone, where its block takes the short ones; bit for bit."""
+    base = load_config("final")
+    r = dataclasses.replace
+    cfgs = [base,
+            r(base, heave=r(base.heave, washout_order=2, washout_wb_rad_s=0.2)),
+            r(base, sway=r(base.sway, washout_order=3, washout_wb_rad_s=0.3)),
+            r(base, safety=r(base.safety, accel_jump_fps2=2.0)),
+            r(base, accel=r(base.accel, bias_first_frame=400)),
+            base]
+    P = np.stack([compile_params(c, DT) for c in cfgs])
+    plant = build_plant(base.plant, DT)
+    u = _inputs(1200)[:, :5]
+    u[:, 1] = 4.0 * np.sin(0.9 * np.arange(len(u)) * DT)      # sway moves
+    u[600, 2] += 3.0                                           # a jump only the tight bound holds
+    n, t = len(cfgs), u.shape[0]
+    out, fb, m = np.zeros((n, t, N_OUTPUTS)), np.zeros((n, t, N_OUT)), np.zeros((n, N_METRICS))
+    run_closed_loop(P, plant.params[None], plant.initial_state(), u, out, fb, m)
+    held = OUTPUT_NAMES.index("input_held")
+    assert out[3, 600, held] == 1.0 and not out[[0, 1, 2, 4], :, held].any()
+    for i in range(n):
+        o1, f1, m1 = np.zeros((1, t, N_OUTPUTS)), np.zeros((1, t, N_OUT)), np.zeros((1, N_METRICS))
+        run_closed_loop(P[i:i + 1], plant.params[None], plant.initial_state(), u, o1, f1, m1)
+        assert np.array_equal(out[i], o1[0]) and np.array_equal(fb[i], f1[0]) and np.array_equal(m[i], m1[0]), i
+    # the lanes differ from the plain one, so equality is not trivial
+    assert all(not np.array_equal(out[0], out[i]) for i in range(1, n - 1))
+    assert np.array_equal(out[0], out[-1])

@@ -85,6 +85,25 @@ def _running(w, i):
     return w[T.to_fade + i] == 0.0
 
 
+@nb.njit(**LANE)
+def _washout(w, i, a, order_p, sos_p, z_s, lag_s, z0, z1, z2, u, lag, general):
+    """A washout's output for input ``u``, its state kept where lane ``i`` runs (``a``):
+    order 1, u - ``lag`` with ``lag`` the Euler low-pass already stepped (kept at slot
+    ``lag_s``); in a block with order-2/3 lanes (``general``) those lanes (order at
+    ``order_p``) take the Tustin sections of coefficients ``sos_p`` from states
+    z0, z1, z2 (kept at ``z_s``)."""
+    if not general:
+        _keep(w, lag_s + i, lag, a)
+        return u - lag
+    sos = w[order_p + i] > 1.0
+    y_sos, n0, n1, n2 = sos_step(w, sos_p + i, LANES, z0, z1, z2, u)
+    _keep(w, z_s + i, n0, a & sos)
+    _keep(w, z_s + LANES + i, n1, a & sos)
+    _keep(w, z_s + 2 * LANES + i, n2, a & sos)
+    _keep(w, lag_s + i, lag, a & (not sos))
+    return y_sos if sos else u - lag
+
+
 # ---------------------------------------------------------------- channels of one lane
 # Each channel is one loop over the lanes in ``core_frame``; what a later channel
 # needs travels in the workspace (state, outputs ``O``, scratch ``T``).
@@ -198,21 +217,14 @@ def _heave(w, i, washout_sos):
     amotz = sc2 * (err * kp + w[S.ierr_fps2s + i] * w[P.ki_per_s + i]) if feedback else sc2 * azp
     pending = w[S.zhp_pending + i] != 0.0
     zf = euler_lag(amotz if pending else w[S.zhifilt_fps2 + i], amotz, w[P.tau_il_s + i], dt)
+    z0, z1, z2 = 0.0, 0.0, 0.0
     if washout_sos:
-        sos = w[P.z_washout_order + i] > 1.0
         s0, s1, s2 = sos_settle(w, P.z_sos + i, LANES, amotz)
         z0 = s0 if pending else w[S.z_wash + i]
         z1 = s1 if pending else w[S.z_wash + LANES + i]
         z2 = s2 if pending else w[S.z_wash + 2 * LANES + i]
-        y_sos, z0, z1, z2 = sos_step(w, P.z_sos + i, LANES, z0, z1, z2, amotz)
-        _keep(w, S.z_wash + i, z0, a & sos)
-        _keep(w, S.z_wash + LANES + i, z1, a & sos)
-        _keep(w, S.z_wash + 2 * LANES + i, z2, a & sos)
-        _keep(w, S.zhifilt_fps2 + i, zf, a & (not sos))
-        w[O.azhf_fps2 + i] = y_sos if sos else amotz - zf
-    else:
-        _keep(w, S.zhifilt_fps2 + i, zf, a)
-        w[O.azhf_fps2 + i] = amotz - zf
+    w[O.azhf_fps2 + i] = _washout(w, i, a, P.z_washout_order, P.z_sos, S.z_wash, S.zhifilt_fps2, z0, z1, z2,
+                                  amotz, zf, washout_sos)
     _keep(w, S.zhp_pending + i, 0.0, a)
     w[O.kp + i] = kp
     w[O.sc2 + i] = sc2
@@ -273,18 +285,8 @@ def _sway_roll(w, i, washout_sos):
     dt = w[P.dt_s + i]
     amoty = w[P.ay_scale + i] * w[S.good + LANES + i]
     yf = euler_lag(w[S.yhifilt_fps2 + i], amoty, w[P.tau_hp_y_s + i], dt)
-    if washout_sos:
-        sos = w[P.y_washout_order + i] > 1.0
-        y_sos, z0, z1, z2 = sos_step(w, P.y_sos + i, LANES, w[S.y_wash + i], w[S.y_wash + LANES + i],
-                                     w[S.y_wash + 2 * LANES + i], amoty)
-        _keep(w, S.y_wash + i, z0, a & sos)
-        _keep(w, S.y_wash + LANES + i, z1, a & sos)
-        _keep(w, S.y_wash + 2 * LANES + i, z2, a & sos)
-        _keep(w, S.yhifilt_fps2 + i, yf, a & (not sos))
-        w[T.ayhf_fps2 + i] = y_sos if sos else amoty - yf
-    else:
-        _keep(w, S.yhifilt_fps2 + i, yf, a)
-        w[T.ayhf_fps2 + i] = amoty - yf
+    w[T.ayhf_fps2 + i] = _washout(w, i, a, P.y_washout_order, P.y_sos, S.y_wash, S.yhifilt_fps2, w[S.y_wash + i],
+                                  w[S.y_wash + LANES + i], w[S.y_wash + 2 * LANES + i], amoty, yf, washout_sos)
     pbmot = w[P.p_scale + i] * w[S.good + 3 * LANES + i]
     pf = euler_lag(w[S.phifilt_dps + i], pbmot, w[P.tau_hp_p_s + i], dt)
     _keep(w, S.phifilt_dps + i, pf, a)

@@ -4,14 +4,15 @@ The flight is everything `flightsim fly fc1` does after start-up: receiver and
 tanker, scripted pilot, cueing core and plant at 60 Hz, and the MCAP recording
 (its writer process included: from its fork to the file committed on disk). The
 same flight without the recording is timed too, to split the cost, and the
-writer process's CPU time per flight is reported.
+CPU time of its helper processes per round (the recording's writer and the
+tanker's process, which run on the machine's other core) is reported.
 The bare run steps a trimmed f18 for the same simulated time (14,400 steps at
 120 Hz) with nothing else. All three run in this process, alternately, after
 one untimed round (first-use costs: page faults, the first fork), best of
 --repeat; the ratio is what the speed target bounds (<= 2.0), and the flight's
 own speed against real time is reported too (target >= 100x). The machine's
-load average is printed with the figures: on a shared machine the recording's
-writer process competes for a core, which the ratio then shows.
+load average is printed with the figures: on a shared machine the helper
+processes compete for a core, which the ratio then shows.
 
     python bench/fly_speed.py [--repeat 3]
 
@@ -21,6 +22,7 @@ Last line: fly_over_bare_jsbsim=<ratio>
 from __future__ import annotations
 
 import argparse
+import gc
 import multiprocessing
 import os
 import resource
@@ -64,13 +66,17 @@ def main() -> None:
                 fly_s, norec_s, bare_s = [], [], []
     while multiprocessing.active_children():      # the writers, reaped (they exit after their reply)
         time.sleep(0.01)
+    del flight
+    gc.collect()
+    Flight(sc, [load_config(sc.cueing.config)])   # reaps the last tanker process (its own is never started)
+    gc.collect()
     now = resource.getrusage(resource.RUSAGE_CHILDREN)
-    writer_s = (now.ru_utime + now.ru_stime - children.ru_utime - children.ru_stime) / (a.repeat + 1)
+    helpers_s = (now.ru_utime + now.ru_stime - children.ru_utime - children.ru_stime) / (a.repeat + 1)
     fly, bare = min(fly_s), min(bare_s)
     print(f"flight {fly * 1e3:.1f} ms for {sc.duration_s:g} s ({sc.duration_s / fly:.0f}x real time), "
           f"{min(norec_s) * 1e3:.1f} ms without the recording; "
           f"bare JSBSim {bare * 1e3:.1f} ms for {steps} steps ({bare / steps * 1e6:.2f} us/step); "
-          f"writer process CPU {writer_s * 1e3:.0f} ms a flight; "
+          f"helper processes CPU {helpers_s * 1e3:.0f} ms a round (one writer, two tankers); "
           f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     print(f"fly_over_bare_jsbsim={fly / bare:.3f}")
 

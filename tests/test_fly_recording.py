@@ -1,5 +1,5 @@
 """The flight recording's writer: the compiled message layout against the pure-Python one,
-a writer that fails mid-flight, and a flight process killed under its writer."""
+a writer that fails mid-flight, and a flight process killed under its writer (and its tanker)."""
 
 from __future__ import annotations
 
@@ -93,18 +93,18 @@ def test_the_writer_of_a_killed_flight_removes_its_file_and_exits(tmp_path):
               "sc = load_scenario('fc1', {'duration_s': 3000.0})\n"
               "flight = Flight(sc, [load_config('final')])\n"
               "rec = record.Recorder(sc, flight.configs, [Path(sys.argv[1])])\n"
-              "print(rec._proc.pid, flush=True)\n"
+              "print(rec._proc.pid, flight.tk_ahead.pid, flush=True)\n"
               "flight.run([rec])\n")
     proc = subprocess.Popen([sys.executable, "-c", script, str(tmp_path / "k.mcap")], stdout=subprocess.PIPE, text=True)
-    writer = int(proc.stdout.readline())
+    writer, tanker = map(int, proc.stdout.readline().split())
     time.sleep(1.0)                       # some blocks written
     assert len(os.listdir(tmp_path)) == 1
     proc.send_signal(signal.SIGKILL)
     proc.wait(timeout=30)
     deadline = time.monotonic() + 10.0    # the writer looks for its flight every second
-    while time.monotonic() < deadline and (os.listdir(tmp_path) or _alive(writer)):
+    while time.monotonic() < deadline and (os.listdir(tmp_path) or _alive(writer) or _alive(tanker)):
         time.sleep(0.1)
-    assert os.listdir(tmp_path) == [] and not _alive(writer)
+    assert os.listdir(tmp_path) == [] and not _alive(writer) and not _alive(tanker)
 
 
 def _alive(pid: int) -> bool:

@@ -4,7 +4,8 @@ station -> MANGEN -> cueing core -> motion-base plant -> feedback, every frame.
 Frame k of the cueing rate (t_k = k dt): read both aircraft at t_k, compute the
 formation errors, let the pilot move stick and throttle, take the pilot-station
 specific force, roll rate and dynamic pressure, then advance the receiver
-fdm_hz/cueing_hz JSBSim steps and the tanker the steps due by t_k+1.
+fdm_hz/cueing_hz JSBSim steps and take the tanker's states of its steps due by
+t_k+1 (it flies ahead in a process of its own, ``flightsim.fly.tanker.TankerAhead``).
 
 The cueing core and its plant (which feed back on each other every frame) run
 through ``cueing.batch.run_closed_loop_chunk``, the row code a replay runs, so
@@ -52,7 +53,7 @@ from flightsim.fly.frame import (CAPTURE, DEPARTED, DT, ERR, FUEL_RESERVE_LBS, G
 from flightsim.fly.geometry import LocalFrame
 from flightsim.fly.guidance import FormationPilot
 from flightsim.fly.scenario import Scenario, frames
-from flightsim.fly.tanker import Tanker
+from flightsim.fly.tanker import Tanker, TankerAhead, TankerStopped
 from maneuvers.frames import FEEDBACK_COLUMNS, INPUT_COLUMNS, TRUTH_COLUMNS
 from maneuvers.generators import Override, parse_signal
 
@@ -359,6 +360,7 @@ class Flight:
                                  f"(got {', '.join(sorted(models))})")
         self.S, self.PS, self.Y = closed_loop_state(len(configs), plants[0].initial_state())
         self._warm_up()
+        self.tk_ahead = TankerAhead(self.tk, TANKER_READS)
 
     def _warm_up(self) -> None:
         """Load the compiled cueing and frame kernels now, on scratch state, so the first frame is on time."""
@@ -401,16 +403,14 @@ class Flight:
         sinks = (*observers, rec.add)
         rx, tk, pilot, lf = self.rx, self.tk, self.pilot, self.frame
         rx_get = [rx.node(p).get_double_value for p in RECEIVER_READS]
-        tk_get = [tk.fdm.node(p).get_double_value for p in TANKER_READS]
         # the receiver's reads, then the tanker's, in the layout of flightsim.fly.frame.X_NAMES
         (g_lat, g_lon, g_h, g_phi, g_th, g_psi, g_alpha, g_beta, g_vt, g_vc, g_mach, g_nz, g_hdot, g_q, g_r, g_vn, g_ve,
          g_hagl, g_fuel, g_ax, g_ay, g_az, g_p, g_qbar, r_time) = rx_get
-        t_lat, t_lon, t_h, t_phi, t_th, t_psi, t_vt, t_hdot, t_vn, t_ve, t_time = tk_get
         node = rx.node
         s_elev = node("fcs/elevator-cmd-norm").set_double_value
         s_ail = node("fcs/aileron-cmd-norm").set_double_value
         s_thr = [node(f"fcs/throttle-cmd-norm[{i}]").set_double_value for i in range(rx.n_engines)]
-        rx_run, tk_step = rx.exec.run, tk.step
+        rx_run = rx.exec.run
         tanks = [node(f"propulsion/tank[{i}]/contents-lbs") for i in range(self.n_tanks)] if sc.tanker.refuel else []
         refuel = [(tank.set_double_value, tank.get_double_value()) for tank in tanks]
         fm = sc.formation
@@ -429,8 +429,8 @@ class Flight:
         wv = memoryview(w)                      # the controls read back as floats
         i_sp, i_sr, i_thr, i_inside = (int(lay[W_FS, 0]) + i for i in (STICK_P, STICK_R, THR, INSIDE))
         pack_rx = struct.Struct(f"{len(RECEIVER_READS)}d").pack_into
-        pack_tk = struct.Struct(f"{len(TANKER_READS)}d").pack_into
-        at_rx, at_tk = 8 * int(lay[W_X, 0]), 8 * (int(lay[W_X, 0]) + len(RECEIVER_READS))
+        at_rx, i_tk = 8 * int(lay[W_X, 0]), int(lay[W_X, 0]) + len(RECEIVER_READS)
+        w_tk = wv[i_tk:i_tk + len(TANKER_READS)]
         cue_every = 1 if realtime or telemetry is not None or plant_step is not None else B
         step = run_closed_loop_chunk if plant_step is None else plant_step
         tel_every = telemetry.every if telemetry is not None else 0
@@ -471,7 +471,8 @@ class Flight:
         n_sub, tk_every = self.n_sub, self.tk_every
         every = max(1, int(round(1.0 / dt)))
         sub = 0
-        pack_tk(w, at_tk, *(get() for get in tk_get))
+        w[i_tk:i_tk + len(TANKER_READS)] = [tk.fdm.node(p).get_double_value() for p in TANKER_READS]
+        tk_next = self.tk_ahead.rows(n * n_sub // tk_every).__next__
         t_wall0 = time.perf_counter()
         late_sq = 0.0
         stopped = ""
@@ -517,9 +518,7 @@ class Flight:
                         raise FlightStopped(f"receiver: JSBSim stopped at t = {k * dt:.2f} s")
                     sub += 1
                     if sub % tk_every == 0:
-                        tk_step()
-                        pack_tk(w, at_tk, t_lat(), t_lon(), t_h(), t_phi(), t_th(), t_psi(), t_vt(), t_hdot(), t_vn(),
-                                t_ve(), t_time())
+                        w_tk[:] = tk_next()
                 if k % every == 0:
                     if wv[i_inside]:
                         for set_lbs, lbs in refuel:     # the boom gives back what the engines burnt
@@ -528,12 +527,13 @@ class Flight:
                         progress(k, n)
             else:
                 k = n
-        except FlightStopped as exc:
+        except (FlightStopped, TankerStopped) as exc:
             stopped = str(exc)
         except interrupts as exc:
             stopped = f"interrupted at t = {k * dt:.2f} s"
             rec.interrupt = exc
         finally:
+            self.tk_ahead.close()
             # the frames of the block not yet handed on: whole frames only (before frame k)
             flush(max(0, k - k0))
         rec.n = k0

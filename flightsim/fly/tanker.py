@@ -19,7 +19,13 @@ refuelling tanker on autopilot does. Its position defines the formation point.
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import math
+import os
+import signal
+import struct
+import weakref
 
 from flightsim.errors import FlightsimError
 from flightsim.fdm import FDM, KTS_TO_FPS
@@ -95,3 +101,159 @@ class Tanker:
                 raise FlightsimError(f"tanker: JSBSim stopped at t={fdm.t_s:.3f} s")
 
         return step
+
+
+class TankerStopped(FlightsimError):
+    """The tanker's JSBSim stopped: the flight ends at that step."""
+
+
+class TankerAhead:
+    """The tanker flown ahead of the flight in a process of its own: ``rows(n_steps)`` starts
+    it and yields, for each of its steps, the ``reads`` after it (a float64 memoryview, valid
+    until the next).
+
+    Nothing flows from the receiver to the tanker (its autopilot holds its own references), so
+    it need not wait for the receiver's frames: the process, forked with the tanker trimmed
+    (when the flight is built, so the flight does not wait for the fork), steps it as fast as
+    it can once the flight starts and sends the rows down a pipe, ``CHUNK`` at a time, while
+    the flight takes row i when its clock reaches the tanker's step i. On a machine with a
+    second core this takes the tanker off the flight's core. The pipe holds at most
+    ``PIPE_BYTES`` (the tanker then waits for the flight), so memory does not grow with the
+    flight. JSBSim's random numbers (the turbulence) are each aircraft's own, so the rows are
+    bit for bit those of the tanker stepped in the flight's process.
+
+    Should the tanker's JSBSim stop, the rows end with :class:`TankerStopped` at the step
+    where it stopped. The process ignores SIGINT and SIGTERM (the terminal's Ctrl-C reaches
+    both: the flight ends it) and exits when the flight's end of its pipes closes, should the
+    flight's process die. :meth:`close` (or the object's collection) kills it: it holds no
+    file. It is reaped by the next ``TankerAhead`` (the flight's end does not wait for its
+    memory to be freed); any left at exit, by the system."""
+
+    CHUNK = 64
+    PIPE_BYTES = 1 << 20
+
+    def __init__(self, tanker: Tanker, reads: tuple[str, ...]) -> None:
+        _reap()
+        self.n_reads = len(reads)
+        gets = [tanker.fdm.node(p).get_double_value for p in reads]
+        go_r, go_w = os.pipe()              # the flight's start: the steps to fly
+        r, w = os.pipe()                    # the rows
+        with contextlib.suppress(OSError):
+            fcntl.fcntl(w, fcntl.F_SETPIPE_SZ, self.PIPE_BYTES)     # else the default size works too
+        held = signal.pthread_sigmask(signal.SIG_BLOCK, _INTERRUPTS)     # until the child ignores them
+        try:
+            pid = os.fork()
+            if pid == 0:                    # the tanker's process; never returns
+                code = 1
+                try:
+                    os.close(r)
+                    os.close(go_w)
+                    code = _fly_ahead(tanker.step, gets, go_r, w, self.CHUNK, held)
+                finally:
+                    os._exit(code)
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, held)
+        os.close(w)
+        os.close(go_r)
+        self.pid, self._fd, self._go = pid, r, go_w
+        self.close = weakref.finalize(self, _end, pid, r, go_w)
+
+    def rows(self, n_steps: int):
+        """Start the tanker for ``n_steps`` steps; their rows."""
+        if not self.close.alive:
+            raise FlightsimError("this flight has flown: build another to fly again")
+        _write(self._go, _COUNT.pack(n_steps))
+        return self._rows(n_steps)
+
+    def _rows(self, n_steps: int):
+        fd, nr = self._fd, self.n_reads
+        buf = bytearray(_COUNT.size + self.CHUNK * nr * 8)
+        mv = memoryview(buf)
+        rows = mv[_COUNT.size:].cast("d")
+        while n_steps:
+            _read_into(fd, mv[:_COUNT.size])
+            (m,) = _COUNT.unpack_from(buf)
+            if m < 0:
+                _read_into(fd, mv[:-m])
+                raise TankerStopped(bytes(mv[:-m]).decode())
+            _read_into(fd, mv[_COUNT.size:_COUNT.size + 8 * nr * m])
+            n_steps -= m
+            for i in range(0, m * nr, nr):
+                yield rows[i:i + nr]
+
+
+_INTERRUPTS = {signal.SIGINT, signal.SIGTERM}
+_COUNT = struct.Struct("<q")
+"""A message down a tanker pipe: the steps to fly; the rows that follow, or minus the bytes of an error."""
+_UNREAPED: list[int] = []
+"""Tanker processes ended and not yet reaped."""
+
+
+def _end(pid: int, *fds: int) -> None:
+    for fd in fds:
+        os.close(fd)
+    os.kill(pid, signal.SIGKILL)            # not reaped yet, so the pid is still its own
+    _UNREAPED.append(pid)
+
+
+def _reap() -> None:
+    for pid in _UNREAPED[:]:
+        with contextlib.suppress(ChildProcessError):    # else reaped by someone else
+            if not os.waitpid(pid, os.WNOHANG)[0]:
+                continue
+        _UNREAPED.remove(pid)
+
+
+def _read_into(fd: int, mv: memoryview) -> None:
+    while mv:
+        got = os.readv(fd, [mv])
+        if not got:
+            raise FlightsimError("tanker: its process ended unexpectedly")
+        mv = mv[got:]
+
+
+def _fly_ahead(step, gets, go_fd: int, fd: int, chunk: int, mask) -> int:
+    """The tanker's process: wait for the flight's start, fly the steps it asks for and send their
+    rows ``chunk`` at a time; its exit status."""
+    for sig in _INTERRUPTS:
+        signal.signal(sig, signal.SIG_IGN)
+    signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+    lo, hi = sorted((go_fd, fd))            # the flight's other files (a recording's pipes) are not its
+    os.closerange(3, lo)
+    os.closerange(lo + 1, hi)
+    os.closerange(hi + 1, os.sysconf("SC_OPEN_MAX"))
+    head = os.read(go_fd, _COUNT.size)
+    if len(head) < _COUNT.size:
+        return 0                            # the flight was never flown
+    (n_steps,) = _COUNT.unpack(head)
+    pack = struct.Struct(f"<{len(gets)}d").pack_into
+    size = 8 * len(gets)
+    buf = bytearray(_COUNT.size + chunk * size)
+    done = 0
+    try:
+        while done < n_steps:
+            m = min(chunk, n_steps - done)
+            at = _COUNT.size
+            for i in range(m):
+                try:
+                    step()
+                except FlightsimError as exc:
+                    _COUNT.pack_into(buf, 0, i)
+                    _write(fd, memoryview(buf)[:at])
+                    msg = str(exc).encode()
+                    _write(fd, _COUNT.pack(-len(msg)) + msg)
+                    return 0
+                pack(buf, at, *[get() for get in gets])
+                at += size
+            _COUNT.pack_into(buf, 0, m)
+            _write(fd, memoryview(buf)[:at])
+            done += m
+    except BrokenPipeError:
+        pass                                # the flight ended first
+    return 0
+
+
+def _write(fd: int, data) -> None:
+    data = memoryview(data)
+    while data:
+        data = data[os.write(fd, data):]

@@ -194,7 +194,8 @@ def _print_summary(s: dict) -> None:
     cap = f["capture_time_s"]
     con.print(f"flew {s['duration_s']:.1f} s ({s['frames']} frames) in {s['wall_s']:.2f} s wall; "
               f"in formation from {'never' if cap is None else f'{cap:.1f} s'}")
-    t = Table(title=f"formation error over the last {f['window_s']:.0f} s (ft)")
+    t = Table(title=f"formation error over the last {f['window_s']:.0f} s (ft), "
+                    f"{f['time_in_formation_frac']:.0%} of it in formation")
     for c in ("axis", "RMS", "max |e|"):
         t.add_column(c, justify="right")
     for c, lab in (("dx_ft", "dx along track"), ("dy_ft", "dy lateral"), ("dz_ft", "dz vertical")):

@@ -227,21 +227,31 @@ def test_flight_record_keeps_bounded_memory_and_exact_statistics(monkeypatch):
     rng = np.random.default_rng(2)
     n = 4500
     az = -32.174 + rng.standard_normal(n)
-    dx = rng.standard_normal(n)
+    # every column the window keeps, each its own numbers (the formation error's other columns too)
+    fe = {c: rng.standard_normal(n) for c in loop.FORMATION_ERROR}
+    fe["in_formation"] = (rng.random(n) < 0.3).astype(float)
+    stick, qbar = rng.standard_normal(n), 100.0 + rng.random(n)
     # blocks of uneven sizes, so the window's ring wraps inside a block and the stride doubles mid-block
     bounds = [0, *(k for k in np.cumsum(np.resize([170, 600, 37, 411], 20)).tolist() if k < n), n]
     for k0, k1 in zip(bounds[:-1], bounds[1:]):
         station = np.zeros((k1 - k0, 5))
         station[:, 2] = az[k0:k1]
+        station[:, 4] = qbar[k0:k1]
         rows = np.zeros((k1 - k0, loop.N_ROW))
-        rows[:, loop.ROW_SLICES["/formation/error"].start] = dx[k0:k1]
+        for i, c in enumerate(loop.FORMATION_ERROR):
+            rows[:, loop.ROW_SLICES["/formation/error"].start + i] = fe[c][k0:k1]
+        rows[:, loop.ROW_SLICES["/pilot/controls"].start + loop.PILOT_CONTROLS.index("pitch_stick")] = stick[k0:k1]
         rec.add(loop.Block(k0, np.arange(k0, k1) / 60.0, station, rows, np.zeros((1, k1 - k0, 17)),
                            np.zeros((1, k1 - k0, 5))))
     t = rec.topic("/aircraft/pilot_station")["t_s"]
     assert rec.n == n and rec.stride == 8 and len(t) <= 1000
     assert np.array_equal(t, np.arange(0, n, 8) / 60.0)
     w = rec.window()
-    assert np.array_equal(w["dx_ft"], dx[-600:]) and np.array_equal(w["az_fps2"], az[-600:])
+    assert np.array_equal(w["t_s"], np.arange(n - 600, n) / 60.0)
+    for c in ("dx_ft", "dy_ft", "dz_ft", "in_formation"):
+        assert np.array_equal(w[c], fe[c][-600:]), c
+    assert np.array_equal(w["az_fps2"], az[-600:]) and np.array_equal(w["pitch_stick"], stick[-600:])
+    assert np.array_equal(w["qbar_psf"], qbar[-600:])
     k, s1, s2 = rec.az_sums
     assert rec.az_ref + s1 / k == pytest.approx(az.mean(), rel=1e-13)
     assert np.sqrt(s2 / k - (s1 / k) ** 2) == pytest.approx(az.std(), rel=1e-9)

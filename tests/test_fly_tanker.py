@@ -109,3 +109,17 @@ def test_the_tanker_process_ignores_what_a_terminal_sends_to_both():
     os.kill(pid, 15)
     rec = flight.run()
     assert rec.n == flight.n and not rec.stopped
+
+
+def test_no_process_to_be_had_is_one_line_and_leaves_no_file(monkeypatch):
+    flight = _flight()
+    before = sorted(os.listdir("/proc/self/fd"))
+
+    def no_fork():
+        raise BlockingIOError(11, "Resource temporarily unavailable")
+
+    monkeypatch.setattr(os, "fork", no_fork)
+    with pytest.raises(FlightsimError, match=r"^tanker: cannot start its process \(Resource temporarily unavailable\)$"):
+        TankerAhead(flight.tk, TANKER_READS)
+    assert sorted(os.listdir("/proc/self/fd")) == before
+    flight.tk_ahead.close()

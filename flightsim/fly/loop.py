@@ -238,7 +238,8 @@ class FlightRecord:
             i0, i1 = k - b.k0, k1 - b.k0
             r = self._tail[k % W:k % W + i1 - i0]
             r[:, 0] = b.t_s[i0:i1]
-            r[:, 1:5] = b.rows[i0:i1, _FE:_FE + 4]
+            r[:, 1:4] = b.rows[i0:i1, _FE:_FE + 3]
+            r[:, 4] = b.rows[i0:i1, _INSIDE]
             r[:, 5] = az[i0:i1]
             r[:, 6] = b.rows[i0:i1, _PC]
             r[:, 7] = b.station[i0:i1, _QBAR]

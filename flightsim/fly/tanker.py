@@ -136,12 +136,14 @@ class TankerAhead:
         _reap()
         self.n_reads = len(reads)
         gets = [tanker.fdm.node(p).get_double_value for p in reads]
-        go_r, go_w = os.pipe()              # the flight's start: the steps to fly
-        r, w = os.pipe()                    # the rows
-        with contextlib.suppress(OSError):
-            fcntl.fcntl(w, fcntl.F_SETPIPE_SZ, self.PIPE_BYTES)     # else the default size works too
+        fds: list[int] = []
         held = signal.pthread_sigmask(signal.SIG_BLOCK, _INTERRUPTS)     # until the child ignores them
         try:
+            fds += os.pipe()                # the flight's start: the steps to fly
+            fds += os.pipe()                # the rows
+            go_r, go_w, r, w = fds
+            with contextlib.suppress(OSError):
+                fcntl.fcntl(w, fcntl.F_SETPIPE_SZ, self.PIPE_BYTES)     # else the default size works too
             pid = os.fork()
             if pid == 0:                    # the tanker's process; never returns
                 code = 1
@@ -151,6 +153,10 @@ class TankerAhead:
                     code = _fly_ahead(tanker.step, gets, go_r, w, self.CHUNK, held)
                 finally:
                     os._exit(code)
+        except OSError as exc:              # no more processes or files for this user
+            for fd in fds:
+                os.close(fd)
+            raise FlightsimError(f"tanker: cannot start its process ({exc.strerror or exc})") from None
         finally:
             signal.pthread_sigmask(signal.SIG_SETMASK, held)
         os.close(w)

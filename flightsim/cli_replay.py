@@ -289,13 +289,14 @@ def _print_summary(history, stream, run, paths, plot) -> None:
 
     console = Console(soft_wrap=True)  # a path stays on one line (tables keep their width)
     grid = Table(title=f"replay of {history} ({stream.n_frames} frames at {1.0 / stream.dt_s:.4g} Hz)",
-                 caption="θ: commanded pitch (deg); clamped, held, fault: frames; corr, gain: cab a_z against "
-                         "aircraft a_z", box=box.SIMPLE_HEAD)
-    for col in ("config", "θ rms", "θ max", "clamped", "held", "fault", "corr", "gain"):
+                 caption="θ: commanded pitch (deg); at limit: frames any axis sat at a command clamp or the cab "
+                         "at a travel stop; held, fault: frames; corr, gain: cab a_z against aircraft a_z",
+                 box=box.SIMPLE_HEAD)
+    for col in ("config", "θ rms", "θ max", "at limit", "held", "fault", "corr", "gain"):
         grid.add_column(col, justify="right", no_wrap=True)
     for s in run.summaries():
         grid.add_row(s.name, f"{s.rms_theta_cmd_deg:.2f}", f"{s.max_abs_theta_cmd_deg:.2f}",
-                     str(s.frames_pitch_clamped), str(s.frames_held), str(s.frames_fault),
+                     str(s.frames_at_limit), str(s.frames_held), str(s.frames_fault),
                      f"{s.az_correlation:.3f}", f"{s.az_gain:.4f}")
     console.print(grid)
     if run.replaced:

@@ -409,19 +409,25 @@ def _at_or_beyond(a, lo, hi) -> np.ndarray | None:
     return (a <= lo) | (a >= hi)
 
 
+LIMIT_COLUMNS = ("theta_cmd_deg", "phi_cmd_deg", "psi_cmd_deg", "pitch_cmd_v", "roll_cmd_v", "yaw_cmd_v",
+                 "theta_meas_deg", "phi_meas_deg", "psi_meas_deg")
+"""The columns :func:`limit_time_frac` tests: the core's commands, then the plant's measured angles."""
+
+
 def _limit_tests(L: Limits) -> tuple:
     """(column, low, high) of each clamp and stop :func:`limit_time_frac` tests."""
-    return (
-        ("theta_cmd_deg", L.pitch_cmd_min_deg, L.pitch_cmd_max_deg),
-        ("phi_cmd_deg", -np.asarray(L.roll_cmd_max_deg), L.roll_cmd_max_deg),
-        ("psi_cmd_deg", -np.asarray(L.yaw_cmd_max_deg), L.yaw_cmd_max_deg),
-        ("pitch_cmd_v", -np.asarray(L.volt_limit_v), L.volt_limit_v),
-        ("roll_cmd_v", -np.asarray(L.volt_limit_v), L.volt_limit_v),
-        ("yaw_cmd_v", -np.asarray(L.volt_limit_v), L.volt_limit_v),
-        ("theta_meas_deg", L.pitch_travel_min_deg, L.pitch_travel_max_deg),
-        ("phi_meas_deg", L.roll_travel_min_deg, L.roll_travel_max_deg),
-        ("psi_meas_deg", L.yaw_travel_min_deg, L.yaw_travel_max_deg),
+    bounds = (
+        (L.pitch_cmd_min_deg, L.pitch_cmd_max_deg),
+        (-np.asarray(L.roll_cmd_max_deg), L.roll_cmd_max_deg),
+        (-np.asarray(L.yaw_cmd_max_deg), L.yaw_cmd_max_deg),
+        (-np.asarray(L.volt_limit_v), L.volt_limit_v),
+        (-np.asarray(L.volt_limit_v), L.volt_limit_v),
+        (-np.asarray(L.volt_limit_v), L.volt_limit_v),
+        (L.pitch_travel_min_deg, L.pitch_travel_max_deg),
+        (L.roll_travel_min_deg, L.roll_travel_max_deg),
+        (L.yaw_travel_min_deg, L.yaw_travel_max_deg),
     )
+    return tuple((name, lo, hi) for name, (lo, hi) in zip(LIMIT_COLUMNS, bounds, strict=True))
 
 
 def limit_bounds(limits: Limits, n: int) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:
@@ -440,6 +446,18 @@ def limit_time_frac(table: Mapping[str, np.ndarray], limits: Limits | None = Non
     |pitch/roll/yaw_cmd_v| at the volt limit, or a measured angle
     theta/phi/psi_meas_deg on the plant's stop (the plant holds it exactly there).
     Columns that the table lacks (open loop: no measured angles) are skipped."""
+    count, n_frames, shape_from = _limit_count(table, limits)
+    return _out(count / max(n_frames, 1), shape_from)
+
+
+def limit_frames(table: Mapping[str, np.ndarray], limits: Limits | None = None):
+    """The frames :func:`limit_time_frac` counts (an int for one run, else (n_configs,) ints):
+    summed chunk by chunk, a long run's share without holding it whole."""
+    count, _, shape_from = _limit_count(table, limits)
+    return _out(count.astype(np.int64), shape_from)
+
+
+def _limit_count(table: Mapping[str, np.ndarray], limits: Limits | None):
     L = limits or Limits()
     hit = None
     tests = _limit_tests(L)
@@ -455,8 +473,8 @@ def limit_time_frac(table: Mapping[str, np.ndarray], limits: Limits | None = Non
         shape_from = table[name] if shape_from is None or np.ndim(table[name]) > 1 else shape_from
     if shape_from is None:
         raise KeyError("limit_time_frac needs command or measured angle columns")
-    frac = np.zeros(rows) if hit is None else np.count_nonzero(hit, axis=-1) / n_frames
-    return _out(np.broadcast_to(frac, (rows,)), shape_from)
+    count = np.zeros(rows) if hit is None else np.count_nonzero(hit, axis=-1).astype(np.float64)
+    return np.broadcast_to(count, (rows,)), n_frames, shape_from
 
 
 def max_abs(a):

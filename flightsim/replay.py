@@ -31,6 +31,7 @@ from cueing.plant import build_plant
 from cueing.plant.config import PLANT_MODELS
 from flightsim.configio import to_toml
 from flightsim.errors import FlightsimError
+from flightsim.metrics import LIMIT_COLUMNS, Limits, limit_frames
 from maneuvers.frames import FEEDBACK_COLUMNS, INPUT_COLUMNS, TRUTH_COLUMNS, FrameTable
 from maneuvers.io import HistoryStream
 
@@ -51,9 +52,10 @@ class RunSummary:
     az_correlation: float  # aircraft a_z + g against cab a_z + g
     az_gain: float  # least-squares cab/aircraft incremental a_z ratio
     frames_held: int = 0  # frames whose input was non-finite or implausible and held
+    frames_at_limit: int = 0  # frames with any axis at a command clamp or the cab at a travel stop
 
     @classmethod
-    def from_sums(cls, name: str, m: np.ndarray, frames_held: int = 0) -> "RunSummary":
+    def from_sums(cls, name: str, m: np.ndarray, frames_held: int = 0, frames_at_limit: int = 0) -> "RunSummary":
         d = dict(zip(METRIC_NAMES, m))
         n = max(d["n"], 1.0)
         with np.errstate(over="ignore", invalid="ignore"):  # sums over an absurd (held) input overflow: nan
@@ -64,7 +66,8 @@ class RunSummary:
             corr = sxy / np.sqrt(sxx * syy) if sxx > 0 and syy > 0 else float("nan")
             gain = sxy / sxx if sxx > 0 else float("nan")
         return cls(name, float(np.sqrt(d["sum_theta_cmd_sq"] / n)), float(d["max_abs_theta_cmd_deg"]),
-                   int(d["frames_pitch_clamped"]), int(d["frames_fault"]), float(corr), float(gain), int(frames_held))
+                   int(d["frames_pitch_clamped"]), int(d["frames_fault"]), float(corr), float(gain), int(frames_held),
+                   int(frames_at_limit))
 
 
 def _inputs_matrix(history: FrameTable, with_feedback: bool) -> np.ndarray:
@@ -120,6 +123,8 @@ class Replay:
         self.k0 = 0
         self.metrics = np.zeros((n, N_METRICS))
         self.held = np.zeros(n, dtype=np.int64)
+        self.at_limit = np.zeros(n, dtype=np.int64)
+        self._limits = Limits.from_configs(self.configs)
         self.groups = []  # (rows, PP, S, PS, Y) per plant layout
         if not self.open_loop:
             by_model: dict[str, list[int]] = {}
@@ -164,6 +169,10 @@ class Replay:
                 out[idx], fb[idx], self.metrics[idx] = o, f, m
         self.k0 += t
         self.held += out[:, :, O_INPUT_HELD].sum(axis=1).astype(np.int64)
+        at = {name: out[:, :, c].T for c, name in enumerate(OUTPUT_NAMES) if name in LIMIT_COLUMNS}
+        if fb is not None:          # closed loop: the cab's stops too (open loop has no cab of its own)
+            at.update({name: fb[:, :, c].T for c, name in enumerate(FEEDBACK_OUT) if name in LIMIT_COLUMNS})
+        self.at_limit += np.atleast_1d(limit_frames(at, self._limits))
         results = []
         for i in range(n):
             cols = {name: chunk[name] for name in INPUT_COLUMNS}
@@ -189,7 +198,7 @@ class Replay:
 
     def summaries(self) -> list[RunSummary]:
         sums = self._open_sums if self.open_loop else self.metrics
-        return [RunSummary.from_sums(c.name, sums[i], self.held[i]) for i, c in enumerate(self.configs)]
+        return [RunSummary.from_sums(c.name, sums[i], self.held[i], self.at_limit[i]) for i, c in enumerate(self.configs)]
 
 
 def replay(history: FrameTable, configs: list[CueingConfig], plant: str | None = None,

@@ -20,6 +20,8 @@ from cueing.presets import load_config
 from flightsim.fly.loop import Flight
 from flightsim.fly.record import EXTRA_TOPICS, FRAME_TOPICS, fly_recorded
 from flightsim.fly.scenario import load_scenario
+from flightsim.fly.summary import summarize
+from flightsim.metrics import Limits, limit_time_frac
 from flightsim.replay import replay
 from maneuvers.io import read_history
 
@@ -58,6 +60,18 @@ def test_the_task_is_flown_and_formation_held_over_the_last_minute(full_flight):
     # the throttle does the speed: it moved, and the receiver closed at an overtake speed
     ctl = rec.topic("/pilot/controls")
     assert np.ptp(ctl["throttle"]) > 0.2 and fe["vx_fps"].max() > 30.0
+
+
+def test_the_summary_counts_every_clamp_and_stop_as_the_sweeps_do(full_flight):
+    # the time at a limit of the summary is the metrics module's over the recorded frames (all kept: 7,200)
+    sc, rec = full_flight
+    s = summarize(rec, sc.formation.capture_ft)
+    table = {**rec.topic("/cueing/command"), **rec.topic("/cueing/internal"), **rec.topic("/plant/feedback")}
+    frac = limit_time_frac(table, Limits.from_configs(rec.configs))
+    assert s["cueing"][0]["limit_time_frac"] == pytest.approx(float(np.atleast_1d(frac)[0]), abs=1e-12)
+    fe = rec.topic("/formation/error")
+    last = fe["t_s"] >= fe["t_s"][-1] - 60.0
+    assert s["formation"]["time_in_formation_frac"] == np.mean(fe["in_formation"][last])
 
 
 def test_same_seed_gives_byte_identical_recordings_and_another_seed_does_not(tmp_path):
@@ -231,6 +245,12 @@ def test_flight_record_keeps_bounded_memory_and_exact_statistics(monkeypatch):
     fe = {c: rng.standard_normal(n) for c in loop.FORMATION_ERROR}
     fe["in_formation"] = (rng.random(n) < 0.3).astype(float)
     stick, qbar = rng.standard_normal(n), 100.0 + rng.random(n)
+    # the pitch command on its +40 deg clamp at times, the cab on its -10 deg stop at others, the roll volts on their limit
+    cue, plant = np.zeros((1, n, loop.N_OUTPUTS)), np.zeros((1, n, loop.N_PLANT_OUT))
+    at = {"theta_cmd_deg": (loop.OUTPUT_NAMES, cue, 40.0), "roll_cmd_v": (loop.OUTPUT_NAMES, cue, -10.0),
+          "theta_meas_deg": (loop.PLANT_FEEDBACK, plant, -10.0)}
+    for name, (names, arr, v) in at.items():
+        arr[0, :, names.index(name)] = np.where(rng.random(n) < 0.05, v, 0.5 * v)
     # blocks of uneven sizes, so the window's ring wraps inside a block and the stride doubles mid-block
     bounds = [0, *(k for k in np.cumsum(np.resize([170, 600, 37, 411], 20)).tolist() if k < n), n]
     for k0, k1 in zip(bounds[:-1], bounds[1:]):
@@ -241,8 +261,7 @@ def test_flight_record_keeps_bounded_memory_and_exact_statistics(monkeypatch):
         for i, c in enumerate(loop.FORMATION_ERROR):
             rows[:, loop.ROW_SLICES["/formation/error"].start + i] = fe[c][k0:k1]
         rows[:, loop.ROW_SLICES["/pilot/controls"].start + loop.PILOT_CONTROLS.index("pitch_stick")] = stick[k0:k1]
-        rec.add(loop.Block(k0, np.arange(k0, k1) / 60.0, station, rows, np.zeros((1, k1 - k0, 17)),
-                           np.zeros((1, k1 - k0, 5))))
+        rec.add(loop.Block(k0, np.arange(k0, k1) / 60.0, station, rows, cue[:, k0:k1], plant[:, k0:k1]))
     t = rec.topic("/aircraft/pilot_station")["t_s"]
     assert rec.n == n and rec.stride == 8 and len(t) <= 1000
     assert np.array_equal(t, np.arange(0, n, 8) / 60.0)
@@ -252,6 +271,9 @@ def test_flight_record_keeps_bounded_memory_and_exact_statistics(monkeypatch):
         assert np.array_equal(w[c], fe[c][-600:]), c
     assert np.array_equal(w["az_fps2"], az[-600:]) and np.array_equal(w["pitch_stick"], stick[-600:])
     assert np.array_equal(w["qbar_psf"], qbar[-600:])
+    table = {name: arr[0, :, names.index(name)] for name, (names, arr, _) in at.items()}
+    frac = limit_time_frac(table, Limits.from_configs([load_config("final")]))
+    assert 0.1 < rec.limit_frames[0] / n == pytest.approx(float(np.atleast_1d(frac)[0]), abs=0.0)
     k, s1, s2 = rec.az_sums
     assert rec.az_ref + s1 / k == pytest.approx(az.mean(), rel=1e-13)
     assert np.sqrt(s2 / k - (s1 / k) ** 2) == pytest.approx(az.std(), rel=1e-9)

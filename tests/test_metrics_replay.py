@@ -41,3 +41,17 @@ def test_one_table_gives_the_batch_column(runs):
             assert single[name] == r[name][1]
         else:
             assert single[name] == pytest.approx(float(r[name][1]), rel=1e-9, nan_ok=True), name
+
+
+def test_frames_at_a_limit_counted_chunk_by_chunk_are_the_whole_runs_share():
+    # over the whole FC I task `final` rests on the -10 deg pitch stop for long stretches; counted per
+    # chunk of a streamed replay, the frames at a limit are limit_time_frac's over the whole table
+    full = histories.load("fc1")
+    cfgs = [load_config("final"), load_config("fc1/cw-1")]
+    tables, sums = replay(full, cfgs, chunk_frames=777)
+    for cfg, t, s in zip(cfgs, tables, sums):
+        frac = M.limit_time_frac({k: t[k] for k in t.names}, M.Limits.from_configs([cfg]))
+        assert s.frames_at_limit == round(frac * full.n_frames)
+        assert s.frames_at_limit >= s.frames_pitch_clamped
+    on_stop = np.count_nonzero(tables[0]["theta_meas_deg"] <= cfgs[0].plant.pitch_min_deg)
+    assert sums[0].frames_at_limit >= on_stop > 0.2 * full.n_frames

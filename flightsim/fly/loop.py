@@ -54,6 +54,7 @@ from flightsim.fly.geometry import LocalFrame
 from flightsim.fly.guidance import FormationPilot
 from flightsim.fly.scenario import Scenario, frames
 from flightsim.fly.tanker import Tanker, TankerAhead, TankerStopped
+from flightsim.metrics import Limits, limit_bounds
 from maneuvers.frames import FEEDBACK_COLUMNS, INPUT_COLUMNS, TRUTH_COLUMNS
 from maneuvers.generators import Override, parse_signal
 
@@ -185,7 +186,8 @@ class FlightRecord:
     ``n`` frames were flown. :meth:`topic` gives the kept frames: all of them up to
     ``KEEP_FRAMES``, beyond that every ``stride``-th (the stride doubles as the flight
     grows). Exact over the whole flight: the metrics of the cueing core, the frames
-    held per configuration, the capture time, the a_z moments and range; over the
+    held per configuration and those with any axis at a command clamp or a travel
+    stop (as ``flightsim.metrics.limit_time_frac`` counts them), the capture time, the a_z moments and range; over the
     last ``window_s``: every frame of the formation error, a_z, pitch stick and q-bar.
     """
 
@@ -208,6 +210,14 @@ class FlightRecord:
         self._cue = np.empty((nc, KEEP_FRAMES, N_OUTPUTS))
         self._plant = np.empty((nc, KEEP_FRAMES, N_PLANT_OUT))
         self.held_frames = np.zeros(nc, dtype=np.int64)
+        self.limit_frames = np.zeros(nc, dtype=np.int64)   # any axis at a command clamp or a travel stop
+        names, lo, hi = limit_bounds(Limits.from_configs(configs), nc)
+        cue = [q for q, name in enumerate(names) if name in OUTPUT_NAMES]
+        stop = [q for q, name in enumerate(names) if name in PLANT_FEEDBACK]
+        assert len(cue) + len(stop) == len(names)
+        self._lim_cue = [OUTPUT_NAMES.index(names[q]) for q in cue]
+        self._lim_stop = [PLANT_FEEDBACK.index(names[q]) for q in stop]
+        self._lim_bounds = tuple(b.T[:, None, :] for b in (lo[cue], hi[cue], lo[stop], hi[stop]))   # (nc, 1, tests)
         self.capture_s: float | None = None
         self.az_ref = math.nan             # a_z moments about the first frame's (no cancellation)
         self.az_sums = np.zeros(3)         # frames, sum, sum of squares of a_z - az_ref
@@ -220,6 +230,10 @@ class FlightRecord:
         m = len(b.t_s)
         self.n = b.k0 + m
         self.held_frames += np.count_nonzero(b.cueing[:, :, _HELD] > 0.5, axis=1)
+        lo_c, hi_c, lo_p, hi_p = self._lim_bounds
+        c, p = b.cueing[:, :, self._lim_cue], b.plant[:, :, self._lim_stop]
+        hit = ((c <= lo_c) | (c >= hi_c)).any(axis=2) | ((p <= lo_p) | (p >= hi_p)).any(axis=2)
+        self.limit_frames += np.count_nonzero(hit, axis=1)
         if self.capture_s is None:
             inside = np.flatnonzero(b.rows[:, _INSIDE] > 0.5)
             if inside.size:

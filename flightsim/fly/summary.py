@@ -11,7 +11,9 @@ and how faithfully each cueing configuration reproduced it.
   dynamic pressure gives larger accelerations for the same corrections".
 - Cueing, per configuration: correlation and regression gain of the cab's a_z
   (the plant's truth) against the aircraft's, both as increments from 1 g;
-  the share of frames the pitch command sat at a clamp; frames faulted.
+  the share of frames any axis sat at a command clamp or the cab at a travel
+  stop (``flightsim.metrics.limit_time_frac``, as sweeps count it); frames
+  faulted and held.
 """
 
 from __future__ import annotations
@@ -68,7 +70,7 @@ def summarize(rec: FlightRecord, capture_ft: float) -> dict:
             "config": cfg.name,
             "az_correlation": float(sxy / math.sqrt(sxx * syy)) if sxx > 0 and syy > 0 else math.nan,
             "az_gain": float(sxy / sxx) if sxx > 0 else math.nan,
-            "limit_time_frac": float(d["frames_pitch_clamped"] / kk),
+            "limit_time_frac": float(rec.limit_frames[i] / max(n, 1)),
             "max_abs_theta_cmd_deg": float(d["max_abs_theta_cmd_deg"]),
             "fault_frames": int(d["frames_fault"]),
             "held_frames": int(rec.held_frames[i]),

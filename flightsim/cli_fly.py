@@ -208,7 +208,7 @@ def _print_summary(s: dict) -> None:
     for k, lab in (("flight", "whole flight"), ("formation_window", f"last {f['window_s']:.0f} s")):
         t.add_row(lab, *(f"{a[k][q]:.2f}" for q in ("mean", "std", "min", "max")))
     con.print(t)
-    con.print(f"a_z per unit pitch stick in formation: {a['az_per_stick_fps2']:.1f} ft/s^2 "
+    con.print(f"a_z per unit pitch stick over the last {f['window_s']:.0f} s: {a['az_per_stick_fps2']:.1f} ft/s^2 "
               f"at {a['qbar_psf_mean_window']:.0f} psf")
     t = Table(title="cueing fidelity (cab a_z against aircraft a_z, increments from 1 g)")
     for c in ("config", "corr", "gain", "time at limit", "max |θ cmd| (deg)", "fault frames", "held frames"):

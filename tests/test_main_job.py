@@ -25,7 +25,7 @@ def test_fly_fc1_writes_the_recording_and_the_plots(tmp_path, monkeypatch, capsy
     with open(tmp_path / "fc1.mcap", "rb") as f:
         meta = {m.name: dict(m.metadata) for m in make_reader(f).iter_metadata()}
     assert 'name = "fc1"' in meta["scenario"]["toml"]
-    for png in ("az.png", "cueing.png", "formation.png"):
+    for png in ("az.png", "cueing.png", "formation.png", "cab.png"):
         assert (tmp_path / "fc1-plots" / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["fc1-plots", "fc1.mcap"]
 

@@ -6,7 +6,10 @@
   (Figs. 5.4 and 5.6), through ``flightsim.plots.comparison_plot``;
 - ``formation.png``: the rendezvous seen from the side (height against
   along-track distance, both from the formation point) and the three formation
-  errors over time.
+  errors over time;
+- ``cab.png``: the cab's pitch and roll, commanded (θ_cmd, φ_cmd) and measured
+  (the potentiometers), per configuration, against the plant's travel stops:
+  where a configuration rests on a stop, its cue is gone.
 """
 
 from __future__ import annotations
@@ -82,7 +85,30 @@ def cueing_plot(rec: FlightRecord, path: Path, title: str) -> Path:
     return path
 
 
+def cab_plot(rec: FlightRecord, path: Path, title: str) -> Path:
+    fig, axes = plt.subplots(2, 1, figsize=(11, 7), sharex=True, constrained_layout=True)
+    plant = rec.configs[0].plant         # configurations flown together share one plant model
+    for a, (cmd, meas, lo, hi, name) in zip(axes, (
+            ("theta_cmd_deg", "theta_meas_deg", plant.pitch_min_deg, plant.pitch_max_deg, "pitch θ"),
+            ("phi_cmd_deg", "phi_meas_deg", plant.roll_min_deg, plant.roll_max_deg, "roll φ"))):
+        for i, cfg in enumerate(rec.configs):
+            c, f = rec.topic("/cueing/command", i), rec.topic("/plant/feedback", i)
+            a.plot(c["t_s"], c[cmd], color=f"C{i}", lw=0.8, ls="--", label=f"commanded ({cfg.name})")
+            a.plot(f["t_s"], f[meas], color=f"C{i}", lw=1.1, label=f"measured ({cfg.name})")
+        for stop in (lo, hi):
+            a.axhline(stop, color="k", lw=1.2)
+        a.axhspan(hi, max(hi, a.get_ylim()[1]), color="0.85", zorder=0)
+        a.axhspan(min(lo, a.get_ylim()[0]), lo, color="0.85", zorder=0, label=f"beyond the stops ({lo:g}, +{hi:g} deg)")
+        a.set_ylabel(f"cab {name} (deg)")
+        a.grid(True, alpha=0.3)
+        a.legend(fontsize=8, loc="upper right", ncol=3)
+    axes[0].set_title("Cab attitude: commanded and measured, against the travel stops")
+    axes[1].set_xlabel("time (s)")
+    fig.suptitle(title)
+    return _save(fig, path)
+
+
 def flight_plots(rec: FlightRecord, folder: Path, title: str, capture_ft: float) -> list[Path]:
-    """All three figures into ``folder`` (which must exist); returns their paths."""
+    """All four figures into ``folder`` (which must exist); returns their paths."""
     return [az_plot(rec, folder / "az.png", title), cueing_plot(rec, folder / "cueing.png", title),
-            formation_plot(rec, folder / "formation.png", title, capture_ft)]
+            formation_plot(rec, folder / "formation.png", title, capture_ft), cab_plot(rec, folder / "cab.png", title)]

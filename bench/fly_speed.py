@@ -14,7 +14,7 @@ own speed against real time is reported too (target >= 100x). The machine's
 load average is printed with the figures: on a shared machine the helper
 processes compete for a core, which the ratio then shows.
 
-    python bench/fly_speed.py [--repeat 3]
+    python bench/fly_speed.py [--repeat 5]
 
 Last line: fly_over_bare_jsbsim=<ratio>
 """
@@ -39,7 +39,7 @@ from flightsim.fly.scenario import load_scenario
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=5)
     a = ap.parse_args()
     sc = load_scenario("fc1")
     steps = int(round(sc.duration_s * sc.rates.fdm_hz))

@@ -64,14 +64,14 @@ def test_a_tanker_that_stops_mid_chunk_ends_its_rows_with_the_error():
     def stops_at_the_70th():                               # the second chunk of 64
         calls.append(1)
         if len(calls) == 70:
-            raise FlightsimError("tanker: JSBSim stopped at t=4.667 s")
+            raise FlightsimError("tanker: JSBSim stopped at t=4.667 s" + " " * 9000)   # longer than a chunk
         step()
 
     flight.tk.step = stops_at_the_70th
     ahead = TankerAhead(flight.tk, TANKER_READS)
     rows = ahead.rows(1000)
     n = 0
-    with pytest.raises(FlightsimError, match=r"^tanker: JSBSim stopped at t=4\.667 s$"):
+    with pytest.raises(FlightsimError, match=r"^tanker: JSBSim stopped at t=4\.667 s {9000}$"):
         for _ in rows:
             n += 1
     assert n == 69 and calls == []                          # stepped in its own process, not in this one
@@ -80,7 +80,7 @@ def test_a_tanker_that_stops_mid_chunk_ends_its_rows_with_the_error():
     flight.tk_ahead.close()
     flight.tk_ahead = TankerAhead(flight.tk, TANKER_READS)
     rec = flight.run()
-    assert rec.stopped == "tanker: JSBSim stopped at t=4.667 s"
+    assert rec.stopped.rstrip() == "tanker: JSBSim stopped at t=4.667 s"
     assert rec.n == 69 * 4 + 3 and rec.topic("/tanker/state")["t_s"][-1] == pytest.approx(rec.n / 60.0 - 1 / 60.0)
 
 

@@ -180,8 +180,9 @@ class TankerAhead:
             _read_into(fd, mv[:_COUNT.size])
             (m,) = _COUNT.unpack_from(buf)
             if m < 0:
-                _read_into(fd, mv[:-m])
-                raise TankerStopped(bytes(mv[:-m]).decode())
+                msg = bytearray(-m)
+                _read_into(fd, memoryview(msg))
+                raise TankerStopped(msg.decode())
             _read_into(fd, mv[_COUNT.size:_COUNT.size + 8 * nr * m])
             n_steps -= m
             for i in range(0, m * nr, nr):
@@ -198,7 +199,8 @@ _UNREAPED: list[int] = []
 def _end(pid: int, *fds: int) -> None:
     for fd in fds:
         os.close(fd)
-    os.kill(pid, signal.SIGKILL)            # not reaped yet, so the pid is still its own
+    with contextlib.suppress(ProcessLookupError):
+        os.kill(pid, signal.SIGKILL)        # not reaped yet (unless by a blind os.wait), so the pid is its own
     _UNREAPED.append(pid)
 
 

@@ -186,9 +186,10 @@ class FlightRecord:
     ``n`` frames were flown. :meth:`topic` gives the kept frames: all of them up to
     ``KEEP_FRAMES``, beyond that every ``stride``-th (the stride doubles as the flight
     grows). Exact over the whole flight: the metrics of the cueing core, the frames
-    held per configuration and those with any axis at a command clamp or a travel
-    stop (as ``flightsim.metrics.limit_time_frac`` counts them), the capture time, the a_z moments and range; over the
-    last ``window_s``: every frame of the formation error, a_z, pitch stick and q-bar.
+    held per configuration and those with any axis at a command clamp or the cab at
+    a travel stop (as ``flightsim.metrics.limit_time_frac`` counts them), the capture
+    time, the a_z moments and range; over the last ``window_s``: every frame of the
+    formation error, a_z, pitch stick and q-bar.
     """
 
     def __init__(self, configs: list[CueingConfig], dt_s: float, window_s: float, metrics: np.ndarray) -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import sys
 from pathlib import Path
 from typing import Annotated, Optional
@@ -84,6 +85,8 @@ def fly_cmd(
         raise FlightsimError(f"--plot {plot_dir}: exists and is not a folder")
     if plot_dir is not None and not plot_dir.parent.is_dir():
         raise FlightsimError(f"--plot {plot_dir}: folder {plot_dir.parent} does not exist")
+    if plot_dir is not None:
+        _check_writable(plot_dir)
 
     from flightsim.cli import Stopped
     from flightsim.fly.loop import Flight
@@ -110,8 +113,12 @@ def fly_cmd(
     plots = []
     if plot_dir is not None and rec.n > 1:
         from flightsim.fly.plots import flight_plots
-        plot_dir.mkdir(exist_ok=True)
-        plots = flight_plots(rec, plot_dir, f"{sc.name}: {sc.description or sc.name}", sc.formation.capture_ft)
+        try:
+            plot_dir.mkdir(exist_ok=True)
+            plots = flight_plots(rec, plot_dir, f"{sc.name}: {sc.description or sc.name}", sc.formation.capture_ft)
+        except OSError as exc:
+            raise FlightsimError(f"--plot {plot_dir}: cannot write: {exc.strerror or exc} (the recording is kept: "
+                                 f"{', '.join(map(str, written)) or 'none'})") from None
     summary["files"] = [str(p) for p in written + plots]
     if as_json:
         typer.echo(json.dumps(summary, indent=2, allow_nan=True))
@@ -183,6 +190,20 @@ def _fly(flight, paths, realtime: bool, quiet: bool, interrupts, **hooks):
         task = bar.add_task(flight.sc.name, total=flight.n * flight.dt_s)
         return fly_recorded(flight, paths, progress=lambda k, n: bar.update(task, completed=k * flight.dt_s),
                             realtime=realtime, interrupts=interrupts, **hooks)
+
+
+def _check_writable(folder: Path) -> None:
+    """That the plots can go to ``folder``, before the flight: a folder that exists must be writable,
+    one that does not must be creatable (made and removed again; the plots make it when they are written)."""
+    try:
+        if folder.is_dir():
+            if not os.access(folder, os.W_OK | os.X_OK):
+                raise PermissionError(13, "Permission denied")
+        else:
+            folder.mkdir()
+            folder.rmdir()
+    except OSError as exc:
+        raise FlightsimError(f"--plot {folder}: cannot write: {exc.strerror or exc}") from None
 
 
 def _print_summary(s: dict) -> None:

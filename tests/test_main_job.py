@@ -35,3 +35,12 @@ def test_fly_json_summary_is_json(tmp_path, monkeypatch, capsys):
     assert main(["fly", "fc2", "--duration", "10", "--no-plot", "--json"]) == 0
     s = json.loads(capsys.readouterr().out)
     assert s["frames"] == 600 and s["cueing"][0]["config"] == "final" and s["files"] == ["fc2.mcap"]
+
+
+def test_fly_to_a_plot_folder_that_cannot_be_made_is_one_line_before_the_flight(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    # /proc takes no new folder: the check fails before anything flies or is written
+    assert main(["fly", "fc1", "--duration", "5", "--plot", "/proc/flightsim-plots", "--out", "x.mcap"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["flightsim: error: --plot /proc/flightsim-plots: cannot write: No such file or directory"]
+    assert list(tmp_path.iterdir()) == []

@@ -536,7 +536,10 @@ def core_frame(w, n):
     """One RUN frame (cueing-frame-spec steps 1-17) plus the safety envelope
     for lanes 0 .. n-1 of block workspace ``w``: reads the inputs ``U``,
     writes the outputs ``O``. One loop over the lanes per channel (each
-    vectorises across configurations), then the fault path lane by lane."""
+    vectorises across configurations), then the fault path lane by lane.
+    A block flag is branched on outside its loop, each branch passing it as a
+    literal, so that numba compiles each loop with the flag constant (the path
+    no lane takes is left out and the loop still vectorises)."""
     if w[T.bounds_shared] != 0.0:
         for i in range(n):
             _hold_inputs(w, i, True)

@@ -81,12 +81,8 @@ def fly_cmd(
     out = out if out is not None else Path(f"{sc.name}.mcap")
     paths = _out_paths(out, names)
     plot_dir = None if no_plot else (plot if plot is not None else Path(f"{sc.name}-plots"))
-    if plot_dir is not None and plot_dir.exists() and not plot_dir.is_dir():
-        raise FlightsimError(f"--plot {plot_dir}: exists and is not a folder")
-    if plot_dir is not None and not plot_dir.parent.is_dir():
-        raise FlightsimError(f"--plot {plot_dir}: folder {plot_dir.parent} does not exist")
     if plot_dir is not None:
-        _check_writable(plot_dir)
+        _check_plot_folder(plot_dir)
 
     from flightsim.cli import Stopped
     from flightsim.fly.loop import Flight
@@ -192,9 +188,13 @@ def _fly(flight, paths, realtime: bool, quiet: bool, interrupts, **hooks):
                             realtime=realtime, interrupts=interrupts, **hooks)
 
 
-def _check_writable(folder: Path) -> None:
+def _check_plot_folder(folder: Path) -> None:
     """That the plots can go to ``folder``, before the flight: a folder that exists must be writable,
     one that does not must be creatable (made and removed again; the plots make it when they are written)."""
+    if folder.exists() and not folder.is_dir():
+        raise FlightsimError(f"--plot {folder}: exists and is not a folder")
+    if not folder.parent.is_dir():
+        raise FlightsimError(f"--plot {folder}: folder {folder.parent} does not exist")
     try:
         if folder.is_dir():
             if not os.access(folder, os.W_OK | os.X_OK):

@@ -409,25 +409,19 @@ def _at_or_beyond(a, lo, hi) -> np.ndarray | None:
     return (a <= lo) | (a >= hi)
 
 
-LIMIT_COLUMNS = ("theta_cmd_deg", "phi_cmd_deg", "psi_cmd_deg", "pitch_cmd_v", "roll_cmd_v", "yaw_cmd_v",
-                 "theta_meas_deg", "phi_meas_deg", "psi_meas_deg")
-"""The columns :func:`limit_time_frac` tests: the core's commands, then the plant's measured angles."""
-
-
 def _limit_tests(L: Limits) -> tuple:
     """(column, low, high) of each clamp and stop :func:`limit_time_frac` tests."""
-    bounds = (
-        (L.pitch_cmd_min_deg, L.pitch_cmd_max_deg),
-        (-np.asarray(L.roll_cmd_max_deg), L.roll_cmd_max_deg),
-        (-np.asarray(L.yaw_cmd_max_deg), L.yaw_cmd_max_deg),
-        (-np.asarray(L.volt_limit_v), L.volt_limit_v),
-        (-np.asarray(L.volt_limit_v), L.volt_limit_v),
-        (-np.asarray(L.volt_limit_v), L.volt_limit_v),
-        (L.pitch_travel_min_deg, L.pitch_travel_max_deg),
-        (L.roll_travel_min_deg, L.roll_travel_max_deg),
-        (L.yaw_travel_min_deg, L.yaw_travel_max_deg),
+    return (
+        ("theta_cmd_deg", L.pitch_cmd_min_deg, L.pitch_cmd_max_deg),
+        ("phi_cmd_deg", -np.asarray(L.roll_cmd_max_deg), L.roll_cmd_max_deg),
+        ("psi_cmd_deg", -np.asarray(L.yaw_cmd_max_deg), L.yaw_cmd_max_deg),
+        ("pitch_cmd_v", -np.asarray(L.volt_limit_v), L.volt_limit_v),
+        ("roll_cmd_v", -np.asarray(L.volt_limit_v), L.volt_limit_v),
+        ("yaw_cmd_v", -np.asarray(L.volt_limit_v), L.volt_limit_v),
+        ("theta_meas_deg", L.pitch_travel_min_deg, L.pitch_travel_max_deg),
+        ("phi_meas_deg", L.roll_travel_min_deg, L.roll_travel_max_deg),
+        ("psi_meas_deg", L.yaw_travel_min_deg, L.yaw_travel_max_deg),
     )
-    return tuple((name, lo, hi) for name, (lo, hi) in zip(LIMIT_COLUMNS, bounds, strict=True))
 
 
 def limit_bounds(limits: Limits, n: int) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:
@@ -446,18 +440,6 @@ def limit_time_frac(table: Mapping[str, np.ndarray], limits: Limits | None = Non
     |pitch/roll/yaw_cmd_v| at the volt limit, or a measured angle
     theta/phi/psi_meas_deg on the plant's stop (the plant holds it exactly there).
     Columns that the table lacks (open loop: no measured angles) are skipped."""
-    count, n_frames, shape_from = _limit_count(table, limits)
-    return _out(count / max(n_frames, 1), shape_from)
-
-
-def limit_frames(table: Mapping[str, np.ndarray], limits: Limits | None = None):
-    """The frames :func:`limit_time_frac` counts (an int for one run, else (n_configs,) ints):
-    summed chunk by chunk, a long run's share without holding it whole."""
-    count, _, shape_from = _limit_count(table, limits)
-    return _out(count.astype(np.int64), shape_from)
-
-
-def _limit_count(table: Mapping[str, np.ndarray], limits: Limits | None):
     L = limits or Limits()
     hit = None
     tests = _limit_tests(L)
@@ -473,8 +455,31 @@ def _limit_count(table: Mapping[str, np.ndarray], limits: Limits | None):
         shape_from = table[name] if shape_from is None or np.ndim(table[name]) > 1 else shape_from
     if shape_from is None:
         raise KeyError("limit_time_frac needs command or measured angle columns")
-    count = np.zeros(rows) if hit is None else np.count_nonzero(hit, axis=-1).astype(np.float64)
-    return np.broadcast_to(count, (rows,)), n_frames, shape_from
+    frac = np.zeros(rows) if hit is None else np.count_nonzero(hit, axis=-1) / n_frames
+    return _out(np.broadcast_to(frac, (rows,)), shape_from)
+
+
+class LimitCounter:
+    """The frames :func:`limit_time_frac` counts, block by block (a long run's share without
+    holding it whole): ``counter(out, plant)`` takes a block's core outputs (configs, frames,
+    columns ``out_names``) and plant outputs (columns ``plant_names``; None in open loop: no cab)
+    and returns each configuration's frames with any axis at a command clamp or the cab at a
+    travel stop. The bounds are ``limit_bounds``' for the ``n`` configurations of ``limits``."""
+
+    def __init__(self, limits: Limits, n: int, out_names: Sequence[str], plant_names: Sequence[str]) -> None:
+        names, lo, hi = limit_bounds(limits, n)
+        self._tests = []                    # per source: its columns, their bounds as (configs, 1, columns)
+        for source in (out_names, plant_names):
+            q = [k for k, name in enumerate(names) if name in source]
+            self._tests.append(([list(source).index(names[k]) for k in q], lo[q].T[:, None, :], hi[q].T[:, None, :]))
+
+    def __call__(self, out: np.ndarray, plant: np.ndarray | None = None) -> np.ndarray:
+        hit = np.zeros(out.shape[:2], dtype=bool)
+        for a, (cols, lo, hi) in zip((out, plant), self._tests):
+            if a is not None and cols:
+                x = a[:, :, cols]
+                hit |= ((x <= lo) | (x >= hi)).any(axis=2)
+        return np.count_nonzero(hit, axis=1)
 
 
 def max_abs(a):

@@ -31,7 +31,7 @@ from cueing.plant import build_plant
 from cueing.plant.config import PLANT_MODELS
 from flightsim.configio import to_toml
 from flightsim.errors import FlightsimError
-from flightsim.metrics import LIMIT_COLUMNS, Limits, limit_frames
+from flightsim.metrics import LimitCounter, Limits
 from maneuvers.frames import FEEDBACK_COLUMNS, INPUT_COLUMNS, TRUTH_COLUMNS, FrameTable
 from maneuvers.io import HistoryStream
 
@@ -124,7 +124,7 @@ class Replay:
         self.metrics = np.zeros((n, N_METRICS))
         self.held = np.zeros(n, dtype=np.int64)
         self.at_limit = np.zeros(n, dtype=np.int64)
-        self._limits = Limits.from_configs(self.configs)
+        self._at_limit = LimitCounter(Limits.from_configs(self.configs), n, OUTPUT_NAMES, FEEDBACK_OUT)
         self.groups = []  # (rows, PP, S, PS, Y) per plant layout
         if not self.open_loop:
             by_model: dict[str, list[int]] = {}
@@ -169,10 +169,7 @@ class Replay:
                 out[idx], fb[idx], self.metrics[idx] = o, f, m
         self.k0 += t
         self.held += out[:, :, O_INPUT_HELD].sum(axis=1).astype(np.int64)
-        at = {name: out[:, :, c].T for c, name in enumerate(OUTPUT_NAMES) if name in LIMIT_COLUMNS}
-        if fb is not None:          # closed loop: the cab's stops too (open loop has no cab of its own)
-            at.update({name: fb[:, :, c].T for c, name in enumerate(FEEDBACK_OUT) if name in LIMIT_COLUMNS})
-        self.at_limit += np.atleast_1d(limit_frames(at, self._limits))
+        self.at_limit += self._at_limit(out, fb)        # open loop (fb None): no cab of its own, no stops
         results = []
         for i in range(n):
             cols = {name: chunk[name] for name in INPUT_COLUMNS}

@@ -54,7 +54,7 @@ from flightsim.fly.geometry import LocalFrame
 from flightsim.fly.guidance import FormationPilot
 from flightsim.fly.scenario import Scenario, frames
 from flightsim.fly.tanker import Tanker, TankerAhead, TankerStopped
-from flightsim.metrics import Limits, limit_bounds
+from flightsim.metrics import LimitCounter, Limits
 from maneuvers.frames import FEEDBACK_COLUMNS, INPUT_COLUMNS, TRUTH_COLUMNS
 from maneuvers.generators import Override, parse_signal
 
@@ -212,13 +212,7 @@ class FlightRecord:
         self._plant = np.empty((nc, KEEP_FRAMES, N_PLANT_OUT))
         self.held_frames = np.zeros(nc, dtype=np.int64)
         self.limit_frames = np.zeros(nc, dtype=np.int64)   # any axis at a command clamp or a travel stop
-        names, lo, hi = limit_bounds(Limits.from_configs(configs), nc)
-        cue = [q for q, name in enumerate(names) if name in OUTPUT_NAMES]
-        stop = [q for q, name in enumerate(names) if name in PLANT_FEEDBACK]
-        assert len(cue) + len(stop) == len(names)
-        self._lim_cue = [OUTPUT_NAMES.index(names[q]) for q in cue]
-        self._lim_stop = [PLANT_FEEDBACK.index(names[q]) for q in stop]
-        self._lim_bounds = tuple(b.T[:, None, :] for b in (lo[cue], hi[cue], lo[stop], hi[stop]))   # (nc, 1, tests)
+        self._at_limit = LimitCounter(Limits.from_configs(configs), nc, OUTPUT_NAMES, PLANT_FEEDBACK + PLANT_TRUTH)
         self.capture_s: float | None = None
         self.az_ref = math.nan             # a_z moments about the first frame's (no cancellation)
         self.az_sums = np.zeros(3)         # frames, sum, sum of squares of a_z - az_ref
@@ -231,10 +225,7 @@ class FlightRecord:
         m = len(b.t_s)
         self.n = b.k0 + m
         self.held_frames += np.count_nonzero(b.cueing[:, :, _HELD] > 0.5, axis=1)
-        lo_c, hi_c, lo_p, hi_p = self._lim_bounds
-        c, p = b.cueing[:, :, self._lim_cue], b.plant[:, :, self._lim_stop]
-        hit = ((c <= lo_c) | (c >= hi_c)).any(axis=2) | ((p <= lo_p) | (p >= hi_p)).any(axis=2)
-        self.limit_frames += np.count_nonzero(hit, axis=1)
+        self.limit_frames += self._at_limit(b.cueing, b.plant)
         if self.capture_s is None:
             inside = np.flatnonzero(b.rows[:, _INSIDE] > 0.5)
             if inside.size:
@@ -417,7 +408,7 @@ class Flight:
         sc, n, nc, dt = self.sc, self.n, len(self.configs), self.dt_s
         rec = FlightRecord(self.configs, dt, 60.0, np.zeros((nc, N_METRICS)))
         sinks = (*observers, rec.add)
-        rx, tk, pilot, lf = self.rx, self.tk, self.pilot, self.frame
+        rx, pilot, lf = self.rx, self.pilot, self.frame
         rx_get = [rx.node(p).get_double_value for p in RECEIVER_READS]
         # the receiver's reads, then the tanker's, in the layout of flightsim.fly.frame.X_NAMES
         (g_lat, g_lon, g_h, g_phi, g_th, g_psi, g_alpha, g_beta, g_vt, g_vc, g_mach, g_nz, g_hdot, g_q, g_r, g_vn, g_ve,
@@ -487,7 +478,7 @@ class Flight:
         n_sub, tk_every = self.n_sub, self.tk_every
         every = max(1, int(round(1.0 / dt)))
         sub = 0
-        w[i_tk:i_tk + len(TANKER_READS)] = [tk.fdm.node(p).get_double_value() for p in TANKER_READS]
+        w[i_tk:i_tk + len(TANKER_READS)] = self.tk_ahead.first
         tk_next = self.tk_ahead.rows(n * n_sub // tk_every).__next__
         t_wall0 = time.perf_counter()
         late_sq = 0.0

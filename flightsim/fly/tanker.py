@@ -108,9 +108,9 @@ class TankerStopped(FlightsimError):
 
 
 class TankerAhead:
-    """The tanker flown ahead of the flight in a process of its own: ``rows(n_steps)`` starts
-    it and yields, for each of its steps, the ``reads`` after it (a float64 memoryview, valid
-    until the next).
+    """The tanker flown ahead of the flight in a process of its own: ``first`` holds the
+    ``reads`` as built (before any step); ``rows(n_steps)`` starts it and yields, for each of
+    its steps, the ``reads`` after it (a float64 memoryview, valid until the next).
 
     Nothing flows from the receiver to the tanker (its autopilot holds its own references), so
     it need not wait for the receiver's frames: the process, forked with the tanker trimmed
@@ -136,6 +136,7 @@ class TankerAhead:
         _reap()
         self.n_reads = len(reads)
         gets = [tanker.fdm.node(p).get_double_value for p in reads]
+        self.first = [get() for get in gets]
         fds: list[int] = []
         held = signal.pthread_sigmask(signal.SIG_BLOCK, _INTERRUPTS)     # until the child ignores them
         try:

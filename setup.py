@@ -2,9 +2,10 @@
 
 ``cueing.aot_build`` compiles ``cueing.batch``'s serial drivers with numba.pycc
 into the extension ``cueing._aot_drivers`` (wheel and editable installs alike;
-an editable install puts it in the checkout). If that fails (no C compiler, a
-numba without pycc) the install goes on without it and warns: every run then
-uses the JIT, as before (``cueing.aot.status()`` says which route runs).
+an editable install puts it in the checkout). If that fails (no C compiler; a
+numba without numba.pycc, which is pending deprecation: caught at import) the
+install goes on without it and says so in one line: every run then uses the
+JIT (``cueing.aot.status()`` says which route runs).
 
 ``FLIGHTSIM_AOT_REUSE=1``: a wheel built beside an editable install (the test
 suite's wheel) copies the checkout's compiled module when it reports the digest
@@ -23,11 +24,16 @@ from setuptools import setup
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # the flat layout: cueing sits here
 
-from cueing.aot_build import extension  # noqa: E402  (after the path)
+try:
+    from cueing.aot_build import extension
 
-AOT = extension()  # also replaces setuptools' build_ext with numba.pycc's, which compiles the drivers
+    AOT = extension()  # also replaces setuptools' build_ext with numba.pycc's, which compiles the drivers
+except ImportError as exc:  # numba, or its numba.pycc (pending deprecation), missing: a pure-Python install
+    AOT = None
+    print(f"flightsim: the frame drivers are not compiled at install ({exc}); every run uses numba's JIT "
+          "(the first run of each command compiles, a minute or more)", file=sys.stderr)
 
-from setuptools.command.build_ext import build_ext  # noqa: E402  (numba.pycc's class, patched in just above)
+from setuptools.command.build_ext import build_ext  # noqa: E402  (numba.pycc's class when patched in just above)
 
 
 class optional_aot_build_ext(build_ext):
@@ -65,4 +71,7 @@ class optional_aot_build_ext(build_ext):
         return current
 
 
-setup(ext_modules=[AOT], cmdclass={"build_ext": optional_aot_build_ext})
+if AOT is None:
+    setup()
+else:
+    setup(ext_modules=[AOT], cmdclass={"build_ext": optional_aot_build_ext})

@@ -65,14 +65,14 @@ def remove_stale_caches(current: Path, now: float | None = None) -> list[Path]:
     return removed
 
 
-def _use_cache_dir() -> None:
-    folder = _numba_cache_dir()
+def _use_cache_dir(folder: Path, clean: bool) -> None:
     try:
         if folder.is_dir():
             os.utime(folder)  # marks it used, for the clean-up above
         else:
             folder.mkdir(parents=True, exist_ok=True)
-            remove_stale_caches(folder)
+            if clean:
+                remove_stale_caches(folder)
     except OSError:  # a read-only home: numba then caches nothing, and says so
         pass
     os.environ["NUMBA_CACHE_DIR"] = str(folder)
@@ -82,5 +82,18 @@ def _use_cache_dir() -> None:
         _config.reload_config()
 
 
-if "NUMBA_CACHE_DIR" not in os.environ:
-    _use_cache_dir()
+# numba checks only the compiled function's own file, not the layout constants it folds in: the cache is
+# kept per source version, also below a NUMBA_CACHE_DIR of the user's (never cleaned: the folder is theirs)
+USER_CACHE_PREFIX = "flightsim-"
+
+
+def _choose_cache_dir() -> None:
+    given = os.environ.get("NUMBA_CACHE_DIR")
+    default = _numba_cache_dir()
+    if not given or Path(given).parent == default.parent:  # none, or ours of a source version (a parent's)
+        _use_cache_dir(default, clean=True)
+    elif Path(given).name != f"{USER_CACHE_PREFIX}{source_digest()[:16]}":  # the user's, not yet keyed
+        _use_cache_dir(Path(given) / f"{USER_CACHE_PREFIX}{source_digest()[:16]}", clean=False)
+
+
+_choose_cache_dir()

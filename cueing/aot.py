@@ -1,7 +1,8 @@
 """The chunk drivers of ``cueing.batch``, run without loading numba when they can be.
 
 A small run (at most ``LANES`` configurations: one block, which ``cueing.batch``
-always runs serially) goes to the serial drivers compiled at install time
+always runs serially), and a sweep's block that ``cueing.batch`` runs serially
+(``run_closed_loop_recording``), go to the serial drivers compiled at install time
 (``cueing.aot_build``: the same numba source, compiled ahead of time into
 ``cueing._aot_drivers``), which need numpy alone: a one-configuration replay
 then skips numba's import and cache loading (about 1.3 s of a 2.6 s replay).
@@ -89,6 +90,25 @@ def run_closed_loop_chunk(P, PP, S, PS, Y, inputs, out, fb, metrics, k0):
         from cueing.batch import run_closed_loop_chunk as jit
 
         jit(P, PP, S, PS, Y, inputs, out, fb, metrics, k0)
+
+
+def run_closed_loop_record(P, PP, S, PS, Y, inputs, out_at, out, fb_at, fb, lim_out_at, lim_fb_at, lo, hi,
+                           frames_at_bounds) -> bool:
+    """``cueing.batch``'s serial recording driver (a sweep's block), compiled ahead of time; True when it ran.
+
+    A numba.pycc export holds the GIL, so it runs on the main thread only: other threads (a Dask
+    worker's, running tasks side by side) keep the JIT's, which releases it. False also when the
+    module is missing or stale or an array is not C-contiguous of the driver's dtype."""
+    mod = compiled()
+    if mod is None or threading.current_thread() is not threading.main_thread():
+        return False
+    offsets = (out_at, fb_at, lim_out_at, lim_fb_at)
+    if not (_fits(P, PP, S, PS, Y, inputs, out, fb, lo, hi, frames_at_bounds)
+            and all(a.dtype == np.int64 and a.flags.c_contiguous for a in offsets)):
+        return False
+    mod.closed_loop_record(P, PP, S, PS, Y, inputs, out_at, out, fb_at, fb, lim_out_at, lim_fb_at, lo, hi,
+                           frames_at_bounds)
+    return True
 
 
 def closed_loop_state(n: int, PS0: np.ndarray):

@@ -1,6 +1,7 @@
 """Ahead-of-time compilation of the serial frame drivers (numba.pycc), run at install.
 
-The exported functions are ``cueing.batch``'s own serial drivers, compiled
+The exported functions are ``cueing.batch``'s own serial drivers (of chunks,
+and of a sweep's recording runs), compiled
 from the same source the JIT compiles (their ``py_func``, with every kernel
 they call inlined or linked in), into the extension module
 ``cueing._aot_drivers``, which loads with numpy alone. ``cueing.aot`` picks
@@ -29,10 +30,13 @@ MODULE = "_aot_drivers"  # cueing._aot_drivers; cueing.aot imports it
 
 _M2 = "float64[:, ::1]"  # the drivers' argument types: C-contiguous float64 (cueing.aot checks)
 _M3 = "float64[:, :, ::1]"
-_W = "float64[::1]"  # the calling thread's block workspace (cueing.aot.workspace)
+_V = "float64[::1]"  # the calling thread's block workspace (cueing.aot.workspace); per-row counts
+_I = "int64[::1]"  # workspace offsets (cueing.batch.record_offsets)
 SIGNATURES = {
-    "open_loop": f"void({_M2}, {_M2}, {_M2}, {_M3}, int64, {_W})",
-    "closed_loop": f"void({_M2}, {_M2}, {_M2}, {_M2}, {_M2}, {_M2}, {_M3}, {_M3}, {_M2}, int64, {_W})",
+    "open_loop": f"void({_M2}, {_M2}, {_M2}, {_M3}, int64, {_V})",
+    "closed_loop": f"void({_M2}, {_M2}, {_M2}, {_M2}, {_M2}, {_M2}, {_M3}, {_M3}, {_M2}, int64, {_V})",
+    "closed_loop_record": f"void({_M2}, {_M2}, {_M2}, {_M2}, {_M2}, {_M2}, {_I}, {_M3}, {_I}, {_M3}, {_I}, {_I}, "
+                          f"{_M2}, {_M2}, {_V})",
     "source_digest": "int64()",
 }
 
@@ -50,7 +54,9 @@ def make_cc(output_dir: str | Path | None = None):
 
     import cueing
     import cueing.aot_build as this  # this module by its package name, also when run as __main__
-    from cueing import batch
+    from cueing import batch, jit
+
+    jit.NOTICE.said = True  # the install's compile is no first run's: the notice stays silent
 
     cc = CC(MODULE, source_module=this)  # the extension lands in this module's package, cueing
     if output_dir is not None:
@@ -61,6 +67,7 @@ def make_cc(output_dir: str | Path | None = None):
         return digest
 
     for name, func in (("open_loop", batch._open_loop_ser.py_func), ("closed_loop", batch._closed_loop_ser.py_func),
+                       ("closed_loop_record", batch._closed_loop_record_ser.py_func),
                        ("source_digest", source_digest)):
         cc.export(name, SIGNATURES[name])(func)
     return cc

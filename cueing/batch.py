@@ -21,7 +21,7 @@ import cueing.jit  # noqa: F401  (first: numba's vector width, see there)
 import numba as nb
 import numpy as np
 
-from cueing.aot import closed_loop_state, workspace  # closed_loop_state re-exported: one definition, numba-free
+from cueing.aot import closed_loop_state, run_closed_loop_record, workspace  # noqa: F401  (closed_loop_state: re-exported)
 from cueing.constants import G_FPS2
 from cueing.core import KERNEL, block_clear, core_frame, core_load, core_outputs, core_reset, core_store, new_block
 from cueing.layout import LANES, METRIC_NAMES, N_AIRCRAFT_INPUTS, N_INPUTS, N_METRICS, N_STATE, M, O, P, U  # noqa: F401
@@ -381,9 +381,10 @@ def run_closed_loop_recording(P, PP, PS0, inputs, out_at, out, fb_at, fb, parall
     columns as ``out``/``fb`` would hold them; ``limit_time_frac`` without recording them).
 
     ``parallel``: None decides by size (as the other drivers) and runs serially when numba has
-    one thread (a sweep's worker process), False runs on this thread alone. Both release the
-    GIL: threads of one process run blocks side by side (serially each: numba's default
-    threading layer takes one parallel call at a time)."""
+    one thread (a sweep's worker process), False runs on this thread alone. A serial run on the
+    main thread takes the driver compiled at install (``cueing.aot``: no JIT compile on a first
+    sweep; it holds the GIL); elsewhere both release the GIL: threads of one process run blocks
+    side by side (serially each: numba's default threading layer takes one parallel call at a time)."""
     n, t = P.shape[0], inputs.shape[0]
     if out.shape != (out_at.shape[0], n, t) or fb.shape != (fb_at.shape[0], n, t):
         raise ValueError("run_closed_loop_recording: out/fb must be (columns, configurations, frames)")
@@ -398,5 +399,8 @@ def run_closed_loop_recording(P, PP, PS0, inputs, out_at, out, fb_at, fb, parall
     frames_at_bounds[:] = 0.0
     S, PS, Y = closed_loop_state(n, PS0)
     par = (_parallel(n, t) and nb.get_num_threads() > 1) if parallel is None else parallel
-    drive = _closed_loop_record_par if par else _closed_loop_record_ser
-    drive(P, PP, S, PS, Y, inputs, out_at, out, fb_at, fb, lim_out_at, lim_fb_at, lo, hi, frames_at_bounds)
+    args = (P, PP, S, PS, Y, inputs, out_at, out, fb_at, fb, lim_out_at, lim_fb_at, lo, hi, frames_at_bounds)
+    if par:
+        _closed_loop_record_par(*args)
+    elif not run_closed_loop_record(*args):  # the serial driver compiled at install, else the JIT's
+        _closed_loop_record_ser(*args)

@@ -71,6 +71,33 @@ def rate_limit_toward(y, target, limit_per_s, dt_s):
 
 
 @nb.njit(**LANE)
+def stop_speed(d, delta, dt_s):
+    """Largest speed that can still stop within distance ``d`` (a negative d
+    counts as 0) when each frame moves v dt and then slows by at most
+    ``delta`` = a_max dt: the v = delta (m + f) whose steps v, v - delta, ...
+    (down to 0) sum to d/dt. With D = d/(dt delta):
+    m = floor((sqrt(1 + 8 D) - 1)/2), f = min(1, (D - m(m + 1)/2)/(m + 1)).
+    The discrete form of v = sqrt(2 a_max d); straight-line, so it vectorises."""
+    big_d = (d if d > 0.0 else 0.0) / (dt_s * delta)
+    m = np.floor((np.sqrt(1.0 + 8.0 * big_d) - 1.0) / 2.0)
+    f = (big_d - m * (m + 1.0) / 2.0) / (m + 1.0)
+    return delta * (m + (f if f < 1.0 else 1.0))
+
+
+@nb.njit(**LANE)
+def brake(x, v, lo, hi, delta, dt_s):
+    """Braking toward the limits [lo, hi]: the rate ``v`` at position ``x``
+    limited to the speed that can still stop inside them slowing by ``delta``
+    a frame (``stop_speed``), and whether the limit acted. Applied every frame,
+    an axis that runs toward a limit decelerates at a_max = delta/dt and comes
+    to rest on it, and leaves it with the rate its own input gives (no step)."""
+    v_up = stop_speed(hi - x, delta, dt_s)
+    v_dn = stop_speed(x - lo, delta, dt_s)
+    braked = (v > v_up) | (v < -v_dn)
+    return clamp(v, -v_dn, v_up), braked
+
+
+@nb.njit(**LANE)
 def sos_step(c, co, stride, z0, z1, z2, x):
     """Higher-order washout, Tustin-discretised, transposed direct form II:
     a biquad (b0 b1 b2 a1 a2, states z0 z1) followed by a first-order section

@@ -164,7 +164,16 @@ class AccelConfig:
 
 @dataclass(frozen=True)
 class LimitsConfig:
-    """Geometry, the listing's clamps and the volt I/O scaling."""
+    """Geometry, the command clamps and the volt I/O scaling.
+
+    ``envelope``: "travel" (default) keeps every command inside the plant's
+    travel less ``travel_margin_deg`` (and inside the clamps below, whichever
+    is tighter), and brakes each axis toward its limit at no more than
+    ``brake_accel_dps2``: the rate is limited to the speed that can still stop
+    before the limit, so the cab neither drives into a stop nor jolts on
+    leaving it. "listing": the clamps below as hard clamps (the listing's
+    [-25, 40], +-20, +-10 deg), outside the plant's -10/+20 deg pitch travel.
+    """
 
     SECTION: ClassVar[str] = "limits"
     xmp_ft: float = 12.0  # XMP: gimbal to pilot station
@@ -179,11 +188,14 @@ class LimitsConfig:
     yaw_v_per_deg: float = 0.03
     volt_limit_v: float = 0.999
     tau_floor_s: float = 0.01  # floor on LOWRATE*/HIRATE* (not HIRATEZOL)
+    envelope: Literal["travel", "listing"] = "travel"
+    travel_margin_deg: float = 1.0
+    brake_accel_dps2: float = 20.0
 
     def __post_init__(self):
         check_positive(self, "xmp_ft", "qdot_limit_dps2", "rdot_limit_dps2", "roll_max_deg", "yaw_max_deg",
-                       "volt_limit_v")
-        check_nonnegative(self, "tau_floor_s")
+                       "volt_limit_v", "brake_accel_dps2")
+        check_nonnegative(self, "tau_floor_s", "travel_margin_deg")
         if not self.pitch_min_deg < 0.0 < self.pitch_max_deg:
             raise ConfigError("limits.pitch_min_deg", "pitch clamps must bracket 0 (min < 0 < max)")
         for n in ("pitch_v_per_deg", "roll_v_per_deg", "yaw_v_per_deg"):
@@ -264,11 +276,35 @@ class SafetyConfig:
 
 @dataclass(frozen=True)
 class OptionsConfig:
-    """Project options beyond the thesis; defaults keep thesis behaviour."""
+    """Project options beyond the thesis (cueing-frame-spec "Deviations").
+
+    ``reference``: "engage" (default) forms the heave input as a_z less a
+    reference a_ref that starts at the first good a_z (the trim at engage,
+    -g cos(alpha) in level flight) and re-centres on a_z as a first-order lag,
+    a_ref = 1/(tau_ref s + 1) a_z (forward Euler), so a trim change (fuel, a
+    climb) is washed out over ``reference_tau_s`` instead of ramping the
+    double integrators; "listing" keeps the listing's AZP/g + 1 (AF) and
+    AZSCALE AZP (CW). ``reference_tau_s = inf`` holds the engage value.
+
+    ``neutral_return_rad_s`` (w_r, 0: the listing) and ``neutral_return_zeta``
+    (z_r) make the pitch and yaw position integrators return to neutral:
+    theta_HI = 1/(s^2 + 2 z_r w_r s + w_r^2) qdot instead of 1/s^2, so the
+    heave chain a_z -> cab acceleration is the washout times
+    s^2/(s^2 + 2 z_r w_r s + w_r^2): a sustained a_z leaves no position offset
+    and no ramp (w_r 0.15 rad/s, z_r 0.7: gain 1.00, phase +12 deg at 1 rad/s).
+    """
 
     SECTION: ClassVar[str] = "options"
     startup: Literal["settled", "listing"] = "settled"  # see cueing-frame-spec "Deviations"
     anti_windup: bool = False  # position integrators behind the clamps, error integral when KI > 0
+    reference: Literal["engage", "listing"] = "engage"
+    reference_tau_s: float = 60.0
+    neutral_return_rad_s: float = 0.15
+    neutral_return_zeta: float = 0.7
+
+    def __post_init__(self):
+        check_positive(self, "reference_tau_s", "neutral_return_zeta")
+        check_nonnegative(self, "neutral_return_rad_s")
 
 
 @dataclass(frozen=True)
@@ -290,3 +326,18 @@ class CueingConfig:
     safety: SafetyConfig = field(default_factory=SafetyConfig)
     options: OptionsConfig = field(default_factory=OptionsConfig)
     plant: PlantConfig = field(default_factory=PlantConfig)
+
+    def command_limits(self) -> tuple[float, float, float, float]:
+        """The core's command envelope (pitch min, pitch max, roll +-max, yaw +-max; deg):
+        the clamps of ``limits``, and with ``limits.envelope = "travel"`` no further
+        than the plant's travel less ``limits.travel_margin_deg``."""
+        lim, pl = self.limits, self.plant
+        if lim.envelope == "listing":
+            return lim.pitch_min_deg, lim.pitch_max_deg, lim.roll_max_deg, lim.yaw_max_deg
+        m = lim.travel_margin_deg
+        out = (max(lim.pitch_min_deg, pl.pitch_min_deg + m), min(lim.pitch_max_deg, pl.pitch_max_deg - m),
+               min(lim.roll_max_deg, -pl.roll_min_deg - m, pl.roll_max_deg - m),
+               min(lim.yaw_max_deg, -pl.yaw_min_deg - m, pl.yaw_max_deg - m))
+        if not (out[0] < 0.0 < out[1] and out[2] > 0.0 and out[3] > 0.0):
+            raise ConfigError("limits.travel_margin_deg", f"{m} deg leaves no travel around neutral")
+        return out

@@ -48,7 +48,8 @@ import numba as nb
 import numpy as np
 
 from cueing import trig
-from cueing.blocks import LANE, ab2, ab2_lag, clamp, euler_lag, rate_limit_toward, sos_settle, sos_step, table_factor
+from cueing.blocks import (LANE, ab2, ab2_lag, brake, clamp, euler_lag, rate_limit_toward, sos_settle, sos_step,
+                           stop_speed, table_factor)
 from cueing.constants import D2R, G_FPS2, R2D, RAD2DEG
 from cueing.layout import AXES, LANES, N_INPUTS, N_OUTPUTS, N_PARAMS, N_STATE, O, P, S, T, U
 from cueing.params import compile_params  # noqa: F401  (re-exported; numba-free, for the compiled replay path)
@@ -116,7 +117,9 @@ def _af_loop(w, i, calibrating):
     Accelerometer bias: the mean of the samples at J = J0, J0 + stride, ...,
     JLAST. Once calibrated (J > JLAST): a_accel = -(ACCV - bias cos PPOS) g/V - 1,
     ACC_FILT = LPBF/(s + LPBF) a_accel and the reference
-    AZP_GS_FILT = LPBF/(s + LPBF) (a_z/g + 1)/Sc1 (both AB2), AF2 then
+    AZP_GS_FILT = LPBF/(s + LPBF) (a_z - a_ref)/(g Sc1) (both AB2; the listing:
+    a_ref = -g, and a_ref = 1/(tau_ref s + 1) a_z from the engage value by
+    default, see ``OptionsConfig``), AF2 then
     tau_OL s/(tau_OL s + 1) (Euler). Error ERR = g Sc1 (AZPOUTHIOL -
     ACC_FILT_SCALE), IERR = (1/s) ERR (AB2; with anti-windup not while it
     pushes the pitch command into its clamp).
@@ -128,6 +131,12 @@ def _af_loop(w, i, calibrating):
     ppos = w[S.good + 5 * LANES + i]
     accv = w[S.good + 8 * LANES + i]
     dt = w[P.dt_s + i]
+    # engage reference: a_z less a_ref, a_ref = 1/(tau_ref s + 1) a_z from the engage value (listing: -g)
+    engage = w[P.reference_engage + i] != 0.0
+    az_ref = w[S.az_ref_fps2 + i]
+    az_dev = azp - az_ref if engage else azp + G_FPS2
+    w[T.az_dev_fps2 + i] = az_dev
+    _keep(w, S.az_ref_fps2 + i, euler_lag(az_ref, azp, w[P.tau_ref_s + i], dt), a & engage)
     j = w[S.frame_j + i]
     jlast = w[P.bias_jlast + i]
     # 1. bias samples (summed left to right), their mean at the last one
@@ -163,7 +172,7 @@ def _af_loop(w, i, calibrating):
         acc_scale = acc_filt + 1.0
     acc_scale = acc_scale if a else acc_scale_prev
     w[S.acc_filt_scale_g + i] = acc_scale
-    azp_gs = (azp / G_FPS2 + 1.0) / w[P.sc1 + i]
+    azp_gs = az_dev / G_FPS2 / w[P.sc1 + i] if engage else (azp / G_FPS2 + 1.0) / w[P.sc1 + i]
     ref, ref_dot = ab2_lag(w[S.azp_gs_filt + i], azp_gs, lpbf, w[S.azp_gs_dot_prev + i], dt)
     _keep(w, S.azp_gs_filt + i, ref, run)
     _keep(w, S.azp_gs_dot_prev + i, ref_dot, run)
@@ -190,7 +199,7 @@ def _heave(w, i, washout_sos):
     """Gain schedule (step 7, Section 5.5.2), heave command and in-loop washout
     (steps 8, 11). Schedule: the line through (qbar_lo, LO) and (qbar_hi, HI),
     held above qbar_hi, unchanged at exactly qbar_hi; KP for AF, AZSCALE for CW.
-    AMOTZ = Sc2 a_z (CW) or Sc2 (KP ERR + KI IERR) (AF);
+    AMOTZ = Sc2 (a_z - a_ref) (CW; the listing: Sc2 a_z) or Sc2 (KP ERR + KI IERR) (AF);
     a_zHF = tau_IL s/(tau_IL s + 1) AMOTZ (order 1, Euler) or the order-2/3
     washout (Tustin). The state starts at the first input unless the listing's
     start-up is chosen. Writes KP, AZSCALE, AMOTZ, a_zHF and ERR to the outputs.
@@ -214,7 +223,8 @@ def _heave(w, i, washout_sos):
     # 8, 11. command and washout
     err = w[S.err_fps2 + i]
     dt = w[P.dt_s + i]
-    amotz = sc2 * (err * kp + w[S.ierr_fps2s + i] * w[P.ki_per_s + i]) if feedback else sc2 * azp
+    cw_in = w[T.az_dev_fps2 + i] if w[P.reference_engage + i] != 0.0 else azp
+    amotz = sc2 * (err * kp + w[S.ierr_fps2s + i] * w[P.ki_per_s + i]) if feedback else sc2 * cw_in
     pending = w[S.zhp_pending + i] != 0.0
     zf = euler_lag(amotz if pending else w[S.zhifilt_fps2 + i], amotz, w[P.tau_il_s + i], dt)
     z0, z1, z2 = 0.0, 0.0, 0.0
@@ -314,7 +324,10 @@ def _rates(w, i):
 
 @nb.njit(**LANE)
 def _positions(w, i):
-    """Steps 14-17: Adams-Bashforth integration (pitch and yaw 1/s^2, roll 1/s),
+    """Steps 14-17: Adams-Bashforth integration (pitch and yaw 1/s^2, or with the
+    neutral return 1/(s^2 + 2 z_r w_r s + w_r^2); roll 1/s),
+    with braking toward the command limits (``LimitsConfig.envelope`` "travel":
+    ``cueing.blocks.brake``, the rate integrated by Euler while it acts),
     positions with the tilt, the clamps (with anti-windup the integrators are
     back-calculated onto a clamp and no rate pushes outward), past values,
     outputs. A non-finite command, or a diverged filter (e.g. tau below dt/2,
@@ -326,22 +339,42 @@ def _positions(w, i):
     pcue = w[T.pcue_dps + i]
     th_tilt = w[O.theta_tilt_deg + i]
     ph_tilt = w[O.phi_tilt_deg + i]
-    # 14.
+    pmin = w[P.pitch_min_deg + i]
+    pmax = w[P.pitch_max_deg + i]
+    rmax = w[P.roll_max_deg + i]
+    ymax = w[P.yaw_max_deg + i]
+    # 14. (with braking: each rate within the speed that still stops inside the limits, the
+    # position then stepped by that rate, the discrete profile ``stop_speed`` assumes)
+    brakes = w[P.brake_dps2 + i] != 0.0
+    delta = w[P.brake_dps2 + i] * dt
+    theta_prev = w[S.theta_hi_prev_deg + i]
+    psi_prev = w[S.psi_hi_prev_deg + i]
+    phi_prev = w[S.phi_hi_prev_deg + i]
+    # neutral return: theta_HI = 1/(s^2 + 2 z w s + w^2) qdot (w = 0: the listing's 1/s^2), yaw alike
+    wr = w[P.return_w_rad_s + i]
+    zr2 = 2.0 * w[P.return_zeta + i] * wr
+    qdot = qdot - (wr * wr * theta_prev + zr2 * w[S.thetadot_hi_prev_dps + i])
+    rdot = rdot - (wr * wr * psi_prev + zr2 * w[S.psidot_hi_prev_dps + i])
     thetadot_hi = ab2(w[S.thetadot_hi_prev_dps + i], qdot, w[S.qdot_prev_dps2 + i], dt)
-    theta_hi = ab2(w[S.theta_hi_prev_deg + i], thetadot_hi, w[S.thetadot_hi_prev_dps + i], dt)
+    v_th, brake_th = brake(theta_prev, thetadot_hi, pmin - th_tilt, pmax - th_tilt, delta, dt)
+    brake_th = brakes & brake_th
+    thetadot_hi = v_th if brake_th else thetadot_hi
+    theta_hi = theta_prev + v_th * dt if brake_th else ab2(theta_prev, thetadot_hi, w[S.thetadot_hi_prev_dps + i], dt)
     psidot_hi = ab2(w[S.psidot_hi_prev_dps + i], rdot, w[S.rdot_prev_dps2 + i], dt)
-    psi_hi = ab2(w[S.psi_hi_prev_deg + i], psidot_hi, w[S.psidot_hi_prev_dps + i], dt)
-    phi_hi = ab2(w[S.phi_hi_prev_deg + i], pcue, w[S.pcue_prev_dps + i], dt)
+    v_ps, brake_ps = brake(psi_prev, psidot_hi, -ymax, ymax, delta, dt)
+    brake_ps = brakes & brake_ps
+    psidot_hi = v_ps if brake_ps else psidot_hi
+    psi_hi = psi_prev + v_ps * dt if brake_ps else ab2(psi_prev, psidot_hi, w[S.psidot_hi_prev_dps + i], dt)
+    v_ph, brake_ph = brake(phi_prev, pcue, -rmax - ph_tilt, rmax - ph_tilt, delta, dt)
+    brake_ph = brakes & brake_ph
+    pcue = v_ph if brake_ph else pcue
+    phi_hi = phi_prev + v_ph * dt if brake_ph else ab2(phi_prev, pcue, w[S.pcue_prev_dps + i], dt)
     # 15.
     pitch = theta_hi + th_tilt
     roll = phi_hi + ph_tilt
     yaw = psi_hi
     finite = (pitch - pitch == 0.0) & (roll - roll == 0.0) & (yaw - yaw == 0.0)
     keep = a & finite
-    pmin = w[P.pitch_min_deg + i]
-    pmax = w[P.pitch_max_deg + i]
-    rmax = w[P.roll_max_deg + i]
-    ymax = w[P.yaw_max_deg + i]
     pclamp = 1.0 if pitch > pmax else (-1.0 if pitch < pmin else 0.0)
     pitch_c = clamp(pitch, pmin, pmax)
     roll_c = clamp(roll, -rmax, rmax)
@@ -427,21 +460,6 @@ assert N_INPUTS == 9, "_hold_inputs writes out one call per input"
 
 
 @nb.njit(**LANE)
-def _stop_speed(d, delta, dt):
-    """Largest speed that can still stop within distance ``d`` when each frame
-    moves v dt and then slows by at most ``delta`` = a_max dt: the speed
-    v = delta (m + f) whose steps v, v - delta, ... (down to 0) sum to d/dt.
-    With D = d/(dt delta): m = floor((sqrt(1 + 8 D) - 1)/2),
-    f = (D - m(m + 1)/2)/(m + 1)."""
-    if d <= 0.0:
-        return 0.0
-    big_d = d / (dt * delta)
-    m = math.floor((math.sqrt(1.0 + 8.0 * big_d) - 1.0) / 2.0)
-    f = (big_d - m * (m + 1.0) / 2.0) / (m + 1.0)
-    return delta * (m + min(f, 1.0))
-
-
-@nb.njit(**LANE)
 def _axis_limits(w, i, axis):
     if axis == 0:
         return w[P.pitch_min_deg + i], w[P.pitch_max_deg + i]
@@ -467,9 +485,9 @@ def _latch_fault(w, i):
             v = 0.0
         lo, hi = _axis_limits(w, i, axis)
         if v > 0.0:
-            v = min(v, _stop_speed(-x if x < 0.0 else hi - x, delta, dt))
+            v = min(v, stop_speed(-x if x < 0.0 else hi - x, delta, dt))
         elif v < 0.0:
-            v = -min(-v, _stop_speed(x if x > 0.0 else x - lo, delta, dt))
+            v = -min(-v, stop_speed(x if x > 0.0 else x - lo, delta, dt))
         w[S.fade_deg + axis * LANES + i] = x
         w[S.fade_dps + axis * LANES + i] = v
 
@@ -496,7 +514,7 @@ def _fade(w, i):
             w[vo] = 0.0
             w[po] = 1.0
             continue
-        v_des = -math.copysign(min(vmax, _stop_speed(abs(x), delta, dt)), x)
+        v_des = -math.copysign(min(vmax, stop_speed(abs(x), delta, dt)), x)
         v_new = clamp(v_des, v - delta, v + delta)
         x_new = x + v_new * dt
         toward = v_new != 0.0 and (v_new < 0.0) != (x < 0.0)
@@ -602,6 +620,7 @@ def core_reset(w, n):
             x = w[U.ax_fps2 + c * LANES + i]
             if x >= w[P.u_min + c * LANES + i] and x <= w[P.u_max + c * LANES + i]:
                 w[S.good + c * LANES + i] = x
+        w[S.az_ref_fps2 + i] = w[S.good + 2 * LANES + i]
         w[S.axpout_fps2 + i] = w[P.ax_scale + i] * w[S.good + i]
         w[S.aypout_fps2 + i] = w[P.ay_scale + i] * w[S.good + LANES + i]
         w[S.yhifilt_fps2 + i] = w[S.aypout_fps2 + i]

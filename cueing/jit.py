@@ -17,6 +17,11 @@ with those of the drivers compiled at install for generic x86-64.
 Imported by every ``cueing`` module that imports numba, before it does (the
 host query loads llvmlite, about 0.1 s, which a replay on the compiled drivers
 never pays).
+
+It also says, once a process and on stderr, when numba starts compiling a
+kernel its cache does not hold (numba's ``numba:compile`` event fires on a
+compile, not on a load from the cache): what the wait is and where the cache
+is. A warm run compiles nothing and says nothing.
 """
 
 from __future__ import annotations
@@ -48,3 +53,43 @@ def prefer_wide_vectors() -> str | None:
 
 
 CPU_FEATURES = prefer_wide_vectors()
+
+from numba.core import config as _numba_config  # noqa: E402  (after the setting above: numba reads it on import)
+from numba.core import event as _numba_event  # noqa: E402
+
+COMPILE_S = ("about 10-30 s for a flight or a small sweep, some minutes for a large sweep's parallel frame "
+             "driver")
+"""The wait the notice announces with the drivers compiled at install: ``bench/cold_start.py``'s
+first fly and thesis sweep on a 2-core machine (16 and 19 s) and the parallel driver (274 s, issue 19)."""
+COMPILE_S_JIT = "about 2-3 min: the frame drivers compiled at install are {route}"
+"""The same without them (``cueing.aot.status()``): 124 and 195 s by ``bench/cold_start.py``."""
+
+
+NOTICE_ENV = "FLIGHTSIM_COMPILE_NOTICE"  # "0": no notice (the test suite, whose commands' stderr it checks)
+
+
+class CompileNotice(_numba_event.Listener):
+    """numba listener of ``numba:compile``: one line on stderr at the process's first compile
+    (what the wait is and where numba caches the result)."""
+
+    def __init__(self):
+        self.said = False
+
+    def on_start(self, event) -> None:
+        if self.said or os.environ.get(NOTICE_ENV) == "0":
+            return
+        self.said = True
+        from cueing import aot
+
+        route = aot.status()
+        wait = COMPILE_S if route == "compiled" else COMPILE_S_JIT.format(route=route)
+        where = _numba_config.CACHE_DIR or "__pycache__ beside the sources"
+        print(f"flightsim: compiling numba kernels, first run of these sources only ({wait}); cache: {where}",
+              file=sys.stderr, flush=True)
+
+    def on_end(self, event) -> None:
+        pass
+
+
+NOTICE = CompileNotice()
+_numba_event.register("numba:compile", NOTICE)

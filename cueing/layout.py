@@ -124,6 +124,11 @@ CORE_PARAMS = Region("P", (
     ("hold_timeout_s", 1, "input held this long, then the fault fade"),
     ("fade_rate_dps", 1, "fade speed limit"),
     ("fade_accel_dps2", 1, "fade acceleration limit"),
+    ("reference_engage", 1, "1: heave input is a_z less the engage reference (0: the listing's -1 g / raw a_z)"),
+    ("tau_ref_s", 1, "re-centring time constant of the engage reference (inf: held)"),
+    ("return_w_rad_s", 1, "neutral return of the pitch and yaw integrators, natural frequency (0: the listing)"),
+    ("return_zeta", 1, "neutral return damping ratio"),
+    ("brake_dps2", 1, "braking toward the command limits, deg/s^2 (0: the listing's hard clamp)"),
     ("u_min", INPUTS.size, "plausible range of each input, in input order"),
     ("u_max", INPUTS.size, ""),
     ("u_jump", INPUTS.size, "largest plausible change of each input in one frame"),
@@ -138,6 +143,7 @@ CORE_PARAMS = Region("P", (
 # ---- core state, one row per configuration --------------------------------------------------
 CORE_STATE = Region("S", (
     ("frame_j", 1, "J, frames since reset"),
+    ("az_ref_fps2", 1, "engage reference of a_z: the first good a_z, re-centred with tau_ref_s"),
     ("bias_sum_v", 1, "INIT1 + ... so far (left to right)"),
     ("acc_bias_v", 1, "ACC_BIAS"),
     ("accz_g", 1, "ACCZ, accelerometer less bias, g down, minus 1"),
@@ -235,6 +241,7 @@ SCRATCH = Region("T", (
     ("tilt_any", 1, "lane 0: 1 when any lane of the block has tilt coordination"),
     ("sos_any", 1, "lane 0: 1 when any lane of the block has a heave or sway washout of order 2 or 3"),
     ("bounds_shared", 1, "lane 0: 1 when every lane of the block has the same input bounds"),
+    ("az_dev_fps2", 1, "a_z less the engage reference (the listing: a_z + g)"),
     ("ayhf_fps2", 1, "AYPOUTHI, sway washout output"),
     ("pcue_dps", 1, "PMOTCUE, roll rate cue"),
     ("qdot_dps2", 1, "QDOTMOT within its limit"),

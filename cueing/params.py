@@ -24,6 +24,7 @@ def compile_params(cfg: CueingConfig, dt_s: float) -> np.ndarray:
         raise ValueError(f"frame time must be positive and finite, got {dt_s!r}")
     h, lim, sch, ac, sf = cfg.heave, cfg.limits, cfg.schedule, cfg.accel, cfg.safety
     floor = lim.tau_floor_s
+    pitch_min, pitch_max, roll_max, yaw_max = cfg.command_limits()
     den = sch.qbar_hi_psf - sch.qbar_lo_psf
     a, b = sch.qbar_hi_psf / den, sch.qbar_lo_psf / den
     if sch.listing_constants:
@@ -43,13 +44,15 @@ def compile_params(cfg: CueingConfig, dt_s: float) -> np.ndarray:
         cos_correction=float(ac.cos_correction), g_per_v=ac.g_per_v, bias_j0=ac.bias_first_frame,
         bias_stride=ac.bias_stride_frames, bias_n=ac.bias_samples,
         bias_jlast=ac.bias_first_frame + ac.bias_stride_frames * (ac.bias_samples - 1),
-        pitch_min_deg=lim.pitch_min_deg, pitch_max_deg=lim.pitch_max_deg, roll_max_deg=lim.roll_max_deg,
-        yaw_max_deg=lim.yaw_max_deg, pitch_v_per_deg=lim.pitch_v_per_deg, roll_v_per_deg=lim.roll_v_per_deg,
+        pitch_min_deg=pitch_min, pitch_max_deg=pitch_max, roll_max_deg=roll_max, yaw_max_deg=yaw_max, pitch_v_per_deg=lim.pitch_v_per_deg, roll_v_per_deg=lim.roll_v_per_deg,
         yaw_v_per_deg=lim.yaw_v_per_deg, volt_limit_v=lim.volt_limit_v,
         z_washout_order=h.washout_order, y_washout_order=cfg.sway.washout_order,
         startup_listing=float(cfg.options.startup == "listing"), anti_windup=float(cfg.options.anti_windup),
         hold_timeout_s=cfg.safety.hold_timeout_s, fade_rate_dps=cfg.safety.fade_rate_dps,
         fade_accel_dps2=cfg.safety.fade_accel_dps2,
+        reference_engage=float(cfg.options.reference == "engage"), tau_ref_s=cfg.options.reference_tau_s,
+        return_w_rad_s=cfg.options.neutral_return_rad_s, return_zeta=cfg.options.neutral_return_zeta,
+        brake_dps2=lim.brake_accel_dps2 if lim.envelope == "travel" else 0.0,
         u_min=np.array([-sf.accel_max_fps2] * 3 + [-sf.roll_rate_max_dps, sf.qbar_min_psf] + [-sf.angle_max_deg] * 3
                        + [-sf.accel_v_max]),
         u_max=np.array([sf.accel_max_fps2] * 3 + [sf.roll_rate_max_dps, sf.qbar_max_psf] + [sf.angle_max_deg] * 3

@@ -20,6 +20,10 @@ from cueing.errors import ConfigError
 from cueing.typedconfig import assignments_to_mapping, from_mapping, merge, read_toml
 
 PRESET_FILE = "thesis.toml"
+# the --set overrides that turn the project's default deviations off: the listing's frame exactly
+# (cueing-frame-spec "Deviations"; tests/test_core_reference.py proves it to 1e-12)
+LISTING_EXACT = ("options.reference=listing", "options.neutral_return_rad_s=0", "limits.envelope=listing")
+MODIFIED_SUFFIX = "+set"  # the name of a configuration changed by --set overrides: "final+set"
 
 
 @lru_cache(maxsize=1)
@@ -55,7 +59,9 @@ def _file_mapping(path: Path) -> dict[str, Any]:
     if base is not None:
         if not isinstance(base, str):
             raise ConfigError("base", f"expected a preset name, got {base!r}", src)
-        data = merge(_preset_mapping(base, src), data)
+        inherited = _preset_mapping(base, src)
+        del inherited["name"]  # a file is its own configuration: named by the file, not its base
+        data = merge(inherited, data)
     data.setdefault("name", path.stem)
     return data
 
@@ -75,4 +81,6 @@ def load_config(spec: str = "final", overrides: Iterable[str] = ()) -> CueingCon
     if overrides:
         data = merge(data, assignments_to_mapping(overrides))
         source = f"{spec} with overrides"
+        if "name" not in assignments_to_mapping(overrides):
+            data["name"] = f"{data['name']}{MODIFIED_SUFFIX}"
     return from_mapping(CueingConfig, data, source=source)

@@ -49,7 +49,8 @@ SXY, SYY, LAG_AZ, E_SS, E_EXCEED, FALSE, JERK_SS, SCM, SCC, SMM, LAG_CM, MAX_PIT
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def _peak_lag_ms(xc, ypad, c, m, dt_s, flat):
-    """Lag (ms) of the largest c(l) = sum_t xc[t] ypad[t + l + m], |l| <= m, parabola-refined; nan when ``flat``."""
+    """Lag (ms) of the largest c(l) = sum_t xc[t] ypad[t + l + m], |l| <= m, parabola-refined; nan when ``flat``
+    or when the largest c lies on the search bound (no delay found within +-m)."""
     n_lags = 2 * m + 1
     for j in range(n_lags):
         c[j] = 0.0
@@ -75,7 +76,7 @@ def _peak_lag_ms(xc, ypad, c, m, dt_s, flat):
             break
         if c[j] > c[k]:
             k = j
-    if flat:
+    if flat or k == 0 or k == n_lags - 1:
         return np.nan
     frac = 0.0
     if 1 <= k <= n_lags - 2:

@@ -8,9 +8,11 @@ that needs it.
 
 Every user-fixable error becomes one line on stderr and exit code 2; Ctrl-C
 (SIGINT) is one line and exit 130, SIGTERM one line and 143, at any moment
-(imports included). Output files are written under temporary names and moved
-into place only when complete, so an interrupted run leaves no partial file
-and no temporary (see :mod:`maneuvers.atomic`).
+(imports included). Every command checks each output it will write
+(:func:`check_output`) and its arguments before its work starts. Output files
+are written under temporary names and moved into place only when complete, so
+an interrupted run leaves no partial file and no temporary (see
+:mod:`maneuvers.atomic`); an error names the output, never its temporary.
 """
 
 from __future__ import annotations
@@ -76,6 +78,51 @@ def signals_deferred():
         raise Stopped(_deferred.pop())
 
 
+def check_output(path, option: str, folder: bool = False, parents: bool = False) -> None:
+    """Refuse, before any work, an output that cannot be written there: a ``FlightsimError`` naming
+    ``option`` and the user's ``path``.
+
+    A file (``folder=False``) must not be a folder; a folder must be one if it exists. The folder that
+    will take the new entry (the file's own, or the nearest existing one with ``parents``, where missing
+    folders are made) must exist and accept a file: tried for real, by creating and removing the
+    output's own temporary (:class:`maneuvers.atomic.AtomicFile`), since ``os.access`` passes root
+    everywhere, even in /sys, which takes no new file.
+    """
+    from pathlib import Path
+
+    from flightsim.errors import FlightsimError
+    from maneuvers.atomic import AtomicFile
+
+    path = Path(path)
+    if folder:
+        if path.exists() and not path.is_dir():
+            raise FlightsimError(f"{option} {path}: exists and is not a folder")
+    elif path.is_dir():
+        raise FlightsimError(f"{option} {path}: is a folder; give a file name")
+    entry = path / "flightsim-write-check" if path.is_dir() else path
+    while parents and not entry.parent.exists() and entry.parent != entry.parent.parent:
+        entry = entry.parent
+    if not entry.parent.is_dir():
+        raise FlightsimError(f"{option} {path}: folder {entry.parent} does not exist")
+    try:
+        AtomicFile(entry).discard()
+    except OSError as exc:
+        raise FlightsimError(f"{option} {path}: folder {entry.parent} is not writable "
+                             f"({exc.strerror or exc})") from None
+
+
+def _user_path(filename) -> str:
+    """The file an ``OSError`` names, with an output's temporary named as the output itself."""
+    from pathlib import Path
+
+    from maneuvers.atomic import TMP_MARK
+
+    p = Path(filename)
+    if p.name.startswith(".") and TMP_MARK in p.name:
+        return str(p.with_name(p.name[1:p.name.rindex(TMP_MARK)]))
+    return str(p)
+
+
 def _say(message: str) -> None:
     try:
         print(f"flightsim: {message}", file=sys.stderr)
@@ -113,7 +160,10 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         _received.clear()  # a library call after this run (in the same process) is not stopped by its signal
         for sig, old in handlers.items():
-            signal.signal(sig, old)
+            # the program's own run (argv from the command line) ends with the process: a signal from here on,
+            # while the interpreter shuts down (seconds after a sweep), finds every output complete, and is
+            # ignored rather than killing the process with Python's traceback and status 130 or 143
+            signal.signal(sig, signal.SIG_IGN if argv is None else old)
 
 
 def _run(argv: list[str] | None) -> int:
@@ -130,7 +180,7 @@ def _run(argv: list[str] | None) -> int:
     except BrokenPipeError:
         raise
     except OSError as exc:  # a file the user named could not be read or written
-        where = f" {exc.filename}:" if exc.filename else ""
+        where = f" {_user_path(exc.filename)}:" if exc.filename else ""
         _say(f"error:{where} {exc.strerror or exc}")
         return EXIT_USER_ERROR
     except SystemExit as exc:

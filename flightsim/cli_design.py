@@ -10,8 +10,11 @@ import typer
 
 from flightsim.errors import FlightsimError
 
+SLOW_POLE_RAD_S = 20.0  # the plant's own closed-loop poles printed: those of the cueing band, below the servo mode
+
 DESIGN_EPILOG = """\b
 Examples:
+  flightsim design
   flightsim design --thesis --json
   flightsim design --thesis --plot design.png
   flightsim design --config fc1/af1-1 --set plant.model=identified
@@ -22,8 +25,9 @@ Examples:
 def design_cmd(
     thesis: Annotated[bool, typer.Option("--thesis", help="The thesis's own case: App. B ClassicalPI.m, eq. 4.7.")]
         = False,
-    config: Annotated[str, typer.Option("--config", "-c", metavar="PRESET|FILE.toml",
-                                        help="Configuration whose AF loop and plant are designed for.")] = "final",
+    config: Annotated[Optional[str], typer.Option(
+        "--config", "-c", metavar="PRESET|FILE.toml",
+        help="Configuration whose AF loop and plant are designed for (default: final).")] = None,
     set_: Annotated[Optional[list[str]], typer.Option(
         "--set", "-s", metavar="NAME=VALUE", help="Override a setting, e.g. heave.tau_il_s=0.15.")] = None,
     zeta: Annotated[float, typer.Option(help="Target damping ratio of the dominant pair.")] = 0.707,
@@ -37,16 +41,18 @@ def design_cmd(
     run_design(thesis, config, set_ or [], zeta, pi_zero, plot, as_json)
 
 
-def run_design(thesis: bool, config: str, settings: list[str], zeta: float, pi_zero: float, plot: Path | None,
-               as_json: bool) -> dict:
+def run_design(thesis: bool, config: str | None, settings: list[str], zeta: float, pi_zero: float,
+               plot: Path | None, as_json: bool) -> dict:
     if plot is not None:
         if plot.suffix.lower() != ".png":
             raise FlightsimError(f"--plot {plot}: the plot is written as PNG; name it *.png")
-        from flightsim.cli_replay import _check_target
+        from flightsim.cli import check_output
 
-        _check_target(plot, "--plot")
-    if thesis and (settings or config != "final"):
-        raise FlightsimError("--thesis runs the thesis's own loop; it takes no --config or --set")
+        check_output(plot, "--plot")
+    if thesis and (settings or config is not None):
+        given = "--config" if config is not None else "--set"
+        raise FlightsimError(f"{given}: --thesis runs the thesis's own loop (App. B ClassicalPI.m); it takes no "
+                             "--config or --set")
     from flightsim import design as D
 
     if thesis:
@@ -55,13 +61,15 @@ def run_design(thesis: bool, config: str, settings: list[str], zeta: float, pi_z
     else:
         from cueing.presets import load_config
 
-        cfg = load_config(config, settings)
+        cfg = load_config(config or "final", settings)
         if not cfg.heave.feedback:
             raise FlightsimError(f"configuration '{cfg.name}': heave.algorithm = {cfg.heave.algorithm} has no "
                                  "acceleration feedback to design (use AF1 or AF2)")
         loop = D.config_loop(cfg)
     d = D.design(loop, zeta, pi_zero)
     result = _result(d, cfg)
+    if cfg is not None:
+        result["plant_poles_p"] = D.plant_poles(cfg, result["config_gains"]["kp_p"])
     if plot is not None:
         from maneuvers.atomic import AtomicFile
 
@@ -88,6 +96,8 @@ def _result(d, cfg) -> dict:
 
     r = {
         "source": d.loop.source,
+        "plant_model": d.loop.plant_model,
+        "plant_tf": {"num": [float(c) for c in d.loop.plant_tf[0]], "den": [float(c) for c in d.loop.plant_tf[1]]},
         "normalisation": d.loop.normalisation,
         "final_value": d.loop.final_value,
         "open_loop_raw": _tf_dict(d.loop.raw),
@@ -119,7 +129,11 @@ def _print(r: dict) -> None:
                          for p in rows)
 
     ol = r["open_loop"]
+    pt = r["plant_tf"]
     lines = [f"design for {r['source']}",
+             f"plant model: {r['plant_model']}:",
+             "   H(s) = (" + polynomial_text(pt["num"]) + ") / (" + polynomial_text(pt["den"]) + ")   "
+             "[accelerometer V per pitch command V]",
              f"normalisation: {r['normalisation']}; final value {r['final_value']:.6g}",
              "open loop L(s) = (" + polynomial_text(ol["num"]) + ") / (" + polynomial_text(ol["den"]) + ")",
              f"P  (zeta {r['zeta']:g}): K_p = {r['kp_p']:.4g}; closed-loop DC {r['closed_loop_dc']:.4f}",
@@ -134,6 +148,9 @@ def _print(r: dict) -> None:
     if g is not None:
         lines.append(f"as configuration '{r['config']}' gains: P heave.kp = {g['kp_p']:.4g}; "
                      f"PI heave.kp = {g['kp_pi']:.4g}, heave.ki_per_s = {g['ki_pi']:.4g}")
+        slow = [p for p in r["plant_poles_p"] if p["wn_rad_s"] < SLOW_POLE_RAD_S]
+        lines.append(f"the plant's own full model in the loop at P heave.kp = {g['kp_p']:.4g}: closed-loop poles "
+                     f"below {SLOW_POLE_RAD_S:g} rad/s {poles(slow) or 'none'}")
     typer.echo("\n".join(lines))
 
 

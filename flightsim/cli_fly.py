@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 import sys
 from pathlib import Path
 from typing import Annotated, Optional
@@ -58,6 +57,7 @@ def fly_cmd(
             check_url(platform, ("udpout",), "--platform")
             if config is not None and len(config) > 1:
                 raise FlightsimError("--platform: one networked base flies one configuration, not several")
+    from cueing.errors import ConfigError
     from cueing.presets import load_config
     from flightsim.fly.scenario import load_scenario
     from flightsim.replay import PLANT_CHOICES, with_plant
@@ -69,20 +69,32 @@ def fly_cmd(
         overrides["seed"] = seed
     if duration is not None:
         overrides["duration_s"] = duration
-    sc = load_scenario(scenario, overrides)
+    try:
+        sc = load_scenario(scenario, overrides)
+    except ConfigError as exc:
+        if duration is None or exc.field != "duration_s":
+            raise
+        raise FlightsimError(f"--duration {duration:g}: {exc.message}") from None
     if plant is not None and plant not in PLANT_CHOICES[:-1]:
         raise FlightsimError(f"--plant: unknown plant {plant!r} (choose from {', '.join(PLANT_CHOICES[:-1])})")
     specs = config or [sc.cueing.config]
     sets = list(sc.cueing.set) + list(set_ or [])
+    from flightsim.cli_replay import check_scheduled_settings
+
     cfgs = [with_plant(load_config(s, sets), plant or sc.cueing.plant or None, None) for s in specs]
+    for cfg in cfgs:
+        check_scheduled_settings(cfg, sets)
     names = [c.name for c in cfgs]
     if len(set(names)) != len(names):
         raise FlightsimError(f"--config: names repeat ({', '.join(names)}); each configuration needs its own name")
     out = out if out is not None else Path(f"{sc.name}.mcap")
     paths = _out_paths(out, names)
     plot_dir = None if no_plot else (plot if plot is not None else Path(f"{sc.name}-plots"))
+    from flightsim.cli import check_output
+
+    check_output(out, "--out", folder=out.suffix.lower() != ".mcap")
     if plot_dir is not None:
-        _check_plot_folder(plot_dir)
+        check_output(plot_dir, "--plot", folder=True)
 
     from flightsim.cli import Stopped
     from flightsim.fly.loop import Flight
@@ -107,7 +119,7 @@ def fly_cmd(
         summary["realtime"] = {"overruns": rec.overruns, "jitter_ms_rms": rec.jitter_ms}
     summary["wall_s"] = rec.wall_s
     plots = []
-    if plot_dir is not None and rec.n > 1:
+    if plot_dir is not None and rec.n > 1 and rec.interrupt is None:   # an interrupted flight draws no plots
         from flightsim.fly.plots import flight_plots
         try:
             plot_dir.mkdir(exist_ok=True)
@@ -188,24 +200,6 @@ def _fly(flight, paths, realtime: bool, quiet: bool, interrupts, **hooks):
                             realtime=realtime, interrupts=interrupts, **hooks)
 
 
-def _check_plot_folder(folder: Path) -> None:
-    """That the plots can go to ``folder``, before the flight: a folder that exists must be writable,
-    one that does not must be creatable (made and removed again; the plots make it when they are written)."""
-    if folder.exists() and not folder.is_dir():
-        raise FlightsimError(f"--plot {folder}: exists and is not a folder")
-    if not folder.parent.is_dir():
-        raise FlightsimError(f"--plot {folder}: folder {folder.parent} does not exist")
-    try:
-        if folder.is_dir():
-            if not os.access(folder, os.W_OK | os.X_OK):
-                raise PermissionError(13, "Permission denied")
-        else:
-            folder.mkdir()
-            folder.rmdir()
-    except OSError as exc:
-        raise FlightsimError(f"--plot {folder}: cannot write: {exc.strerror or exc}") from None
-
-
 def _print_summary(s: dict) -> None:
     from rich.console import Console
     from rich.table import Table
@@ -231,11 +225,14 @@ def _print_summary(s: dict) -> None:
     con.print(t)
     con.print(f"a_z per unit pitch stick over the last {f['window_s']:.0f} s: {a['az_per_stick_fps2']:.1f} ft/s^2 "
               f"at {a['qbar_psf_mean_window']:.0f} psf")
-    t = Table(title="cueing fidelity (cab a_z against aircraft a_z, increments from 1 g)")
-    for c in ("config", "corr", "gain", "time at limit", "max |θ cmd| (deg)", "fault frames", "held frames"):
+    from flightsim.metrics import GAIN_CAPTION
+
+    t = Table(title="cueing fidelity (cab a_z against aircraft a_z, increments from 1 g)",
+              caption=f"{GAIN_CAPTION}; at limit: share of frames; fault, held: frames")
+    for c in ("config", "corr_az", "gain_az_scaled", "at limit", "max |θ_cmd| deg", "fault", "held"):
         t.add_column(c, justify="right")
     for c in s["cueing"]:
-        t.add_row(c["config"], f"{c['az_correlation']:.3f}", f"{c['az_gain']:.4f}", f"{100 * c['limit_time_frac']:.1f} %",
+        t.add_row(c["config"], f"{c['corr_az']:.3f}", f"{c['gain_az_scaled']:.3f}", f"{100 * c['limit_time_frac']:.1f} %",
                   f"{c['max_abs_theta_cmd_deg']:.2f}", str(c["fault_frames"]), str(c["held_frames"]))
     con.print(t)
     if "realtime" in s:

@@ -61,10 +61,9 @@ def import_cmd(
         raise FlightsimError(f"--raw-imu-scale {raw_imu_scale!r}: write two positive numbers G,RAD_S")
     if out.suffix.lower() not in (".csv", ".mcap"):
         raise FlightsimError(f"--out {out}: a history ends in .csv or .mcap")
-    if out.is_dir():
-        raise FlightsimError(f"--out {out}: is a folder; give a file name")
-    if not out.parent.is_dir():
-        raise FlightsimError(f"--out {out}: folder {out.parent} does not exist")
+    from flightsim.cli import check_output
+
+    check_output(out, "--out")
 
     from flightsim.mavlink import require_pymavlink
 
@@ -75,10 +74,12 @@ def import_cmd(
     res = import_log(log, rate_hz, arm, max_gap_s, qbar_psf, scale_v)
     write_frames(out, res.table)   # a CSV keeps the columns, an MCAP the import's metadata too
     t = res.table["t_s"]
+    n = len(res.repairs)
     typer.echo(f"imported {log}: {res.table.n_frames} frames at {rate_hz:g} Hz ({t[-1]:.2f} s); "
-               f"IMU {res.sources['imu']}; q-bar from {res.sources['qbar']}")
+               f"IMU {res.sources['imu']}; q-bar from {res.sources['qbar']}; "
+               + (f"{n} kind{'s' if n > 1 else ''} of repair:" if n else "no repairs"))
     for r in res.repairs:
-        typer.echo(f"repaired: {r}")
+        typer.echo(f"  {r}")
     typer.echo(f"wrote {out}")
 
 

@@ -3,7 +3,9 @@
 The written history must be one the cueing core accepts: every sample of the
 driven channel, and its change from one frame to the next, inside the input
 envelope of ``cueing.constants`` (the bounds past which the core holds an input
-as implausible), and the signal must start before the history ends.
+as implausible), no content at or above the frames' Nyquist frequency, and the
+signal must start before the history ends. ``replay --mangen`` makes the same
+checks (:func:`check_overrides`), against its configurations' ``safety`` bounds.
 """
 
 from __future__ import annotations
@@ -58,30 +60,111 @@ def _params(items: list[str]) -> dict[str, str]:
     return out
 
 
-def envelope(channel: str) -> tuple[float, float, float, str] | None:
-    """(low, high, largest change per frame, description) of the cueing input envelope on ``channel``,
-    or None for a channel without one (the core's defaults, ``cueing.constants``)."""
-    from cueing.constants import (ACCEL_JUMP_MAX_FPS2, ACCEL_MAX_FPS2, G_FPS2, QBAR_JUMP_MAX_PSF, QBAR_MAX_PSF,
-                                  QBAR_MIN_PSF, ROLL_RATE_JUMP_MAX_DPS, ROLL_RATE_MAX_DPS)
+class InputEnvelope:
+    """The cueing core's input envelope on one channel (``cueing.config.SafetyConfig``, whose defaults are
+    ``cueing.constants``): every sample in ``[low, high]`` and every change from one frame to the next at
+    most ``jump``; past these the core holds the input as implausible.
 
-    if channel in ("ax_fps2", "ay_fps2", "az_fps2"):
-        return (-ACCEL_MAX_FPS2, ACCEL_MAX_FPS2, ACCEL_JUMP_MAX_FPS2,
-                f"|a| <= {ACCEL_MAX_FPS2:g} ft/s^2 ({ACCEL_MAX_FPS2 / G_FPS2:g} g), "
-                f"change <= {ACCEL_JUMP_MAX_FPS2:g} ft/s^2 per frame")
-    if channel == "p_dps":
-        return (-ROLL_RATE_MAX_DPS, ROLL_RATE_MAX_DPS, ROLL_RATE_JUMP_MAX_DPS,
-                f"|p| <= {ROLL_RATE_MAX_DPS:g} deg/s, change <= {ROLL_RATE_JUMP_MAX_DPS:g} deg/s per frame")
-    if channel == "qbar_psf":
-        return (QBAR_MIN_PSF, QBAR_MAX_PSF, QBAR_JUMP_MAX_PSF,
-                f"{QBAR_MIN_PSF:g} <= qbar <= {QBAR_MAX_PSF:g} psf, change <= {QBAR_JUMP_MAX_PSF:g} psf per frame")
-    return None
+    ``check`` takes a history in pieces (the change across two pieces counted); with several
+    configurations the bounds are the tightest of theirs.
+    """
+
+    UNITS = {"ax_fps2": "ft/s^2", "ay_fps2": "ft/s^2", "az_fps2": "ft/s^2", "p_dps": "deg/s", "qbar_psf": "psf"}
+
+    def __init__(self, channel: str, safeties=None):
+        from cueing.config import SafetyConfig
+
+        self.channel = channel
+        bounds = [self._bounds(channel, s) for s in (safeties or [SafetyConfig()])]
+        self.low, self.high, self.jump = max(b[0] for b in bounds), min(b[1] for b in bounds), min(b[2] for b in bounds)
+        self._last = None
+
+    @staticmethod
+    def _bounds(channel: str, s) -> tuple[float, float, float]:
+        if channel == "p_dps":
+            return -s.roll_rate_max_dps, s.roll_rate_max_dps, s.roll_rate_jump_dps
+        if channel == "qbar_psf":
+            return s.qbar_min_psf, s.qbar_max_psf, s.qbar_jump_psf
+        return -s.accel_max_fps2, s.accel_max_fps2, s.accel_jump_fps2
+
+    @classmethod
+    def on(cls, channel: str, safeties=None) -> InputEnvelope | None:
+        """The envelope of ``channel``, or None for a channel without one."""
+        return cls(channel, safeties) if channel in cls.UNITS else None
+
+    def describe(self) -> str:
+        from cueing.constants import G_FPS2
+
+        u = self.UNITS[self.channel]
+        if self.channel == "qbar_psf":
+            span = f"{self.low:g} <= qbar <= {self.high:g} psf"
+        else:
+            span = f"|{self.channel.split('_')[0]}| <= {self.high:g} {u}" + (
+                f" ({self.high / G_FPS2:g} g)" if u == "ft/s^2" else "")
+        return f"{span}, change <= {self.jump:g} {u} per frame"
+
+    def check(self, t_s, values, what: str) -> None:
+        """A ``FlightsimError`` (``what`` first) at the first sample outside the envelope."""
+        import numpy as np
+
+        bad = (values < self.low) | (values > self.high)
+        if bad.any():
+            k = int(bad.argmax())
+            raise FlightsimError(f"{what} on {self.channel} reaches {float(values[k]):g} at t = {float(t_s[k]):g} s, "
+                                 f"outside the cueing input envelope ({self.describe()}); lower the amplitude or rate")
+        joined = values if self._last is None else np.concatenate(([self._last], values))
+        step = np.abs(np.diff(joined))
+        if (step > self.jump).any():
+            k = int((step > self.jump).argmax())
+            k_t = k + 1 if self._last is None else k
+            raise FlightsimError(f"{what} on {self.channel} changes by {float(step[k]):g} in one frame at "
+                                 f"t = {float(t_s[k_t]):g} s, outside the cueing input envelope "
+                                 f"({self.describe()}); lower the amplitude or rate, or raise the frame rate")
+        if values.size:
+            self._last = float(values[-1])
+
+
+def check_start(signal, t_end_s: float, what: str, where: str) -> None:
+    """Refuse a signal that starts after the history ends (``where`` says where that end comes from)."""
+    start = getattr(signal, "start_s", None)
+    if start is not None and start > t_end_s:
+        raise FlightsimError(f"{what}start_s={start:g}: the signal starts after the history ends at t = {t_end_s:g} s "
+                             f"({where}); start it earlier or lengthen the history")
+
+
+def check_nyquist(signal, rate_hz: float, what: str) -> None:
+    """Refuse a signal with content at or above the Nyquist frequency ``rate_hz`` / 2: sampled at the
+    frames it would alias to a lower frequency."""
+    top = signal.top_frequency()
+    if top is not None and top[1] >= 0.5 * rate_hz:
+        raise FlightsimError(f"{what}{top[0]}: {top[1]:g} Hz is at or above the Nyquist frequency {0.5 * rate_hz:g} Hz "
+                             f"of the {rate_hz:g} Hz frames, so it would alias; lower it or raise the frame rate")
+
+
+def check_overrides(stream, overrides, specs: list[str], safeties) -> None:
+    """The signals of ``--mangen`` (``specs``, parsed as ``overrides``) over ``stream``, before the replay:
+    sampled without aliasing, starting before the end, inside the input envelope (``flightsim maneuver``'s checks)."""
+    from maneuvers.generators import apply_overrides
+
+    whats = [f"--mangen {spec!r}: " for spec in specs]
+    for ov, what in zip(overrides, whats):
+        check_nyquist(ov.signal, 1.0 / stream.dt_s, what)
+    envelopes = {ov.channel: (InputEnvelope.on(ov.channel, safeties), what) for ov, what in zip(overrides, whats)}
+    t_end_s = None
+    for chunk in stream.chunks():
+        chunk = apply_overrides(chunk, overrides)
+        for channel, (env, what) in envelopes.items():
+            if env is not None:
+                env.check(chunk["t_s"], chunk[channel], what[:-2])
+        if chunk.n_frames:
+            t_end_s = float(chunk["t_s"][-1])
+    for ov, what in zip(overrides, whats):
+        check_start(ov.signal, t_end_s, what, f"its last frame, of {stream.n_frames}")
 
 
 def build(kind: str, params: dict[str, str], duration_s: float, rate_hz: float, channel: str,
           mode: str, qbar_psf: float):
     """Level flight of ``duration_s`` at ``rate_hz`` with the maneuver applied to ``channel``."""
-    import numpy as np
-
     from maneuvers.frames import level_flight
     from maneuvers.generators import Override, apply_overrides, parse_signal
 
@@ -89,27 +172,12 @@ def build(kind: str, params: dict[str, str], duration_s: float, rate_hz: float, 
         raise FlightsimError(f"--mode must be 'replace' or 'add', got {mode!r}")
     signal = parse_signal(kind, params)
     base = level_flight(duration_s, rate_hz, qbar_psf)
-    t_end = float(base["t_s"][-1])
-    start = getattr(signal, "start_s", None)
-    if start is not None and start > t_end:
-        raise FlightsimError(f"-p start_s={start:g}: the {kind} starts after the history ends at t = {t_end:g} s "
-                             f"(--duration-s {duration_s:g}); start it earlier or lengthen the history")
+    check_nyquist(signal, rate_hz, "-p ")
+    check_start(signal, float(base["t_s"][-1]), "-p ", f"--duration-s {duration_s:g}")
     table = apply_overrides(base, [Override(channel, signal, mode)])
-    bounds = envelope(channel)
-    if bounds is not None:
-        lo, hi, jump, what = bounds
-        col, t = table[channel], table["t_s"]
-        bad = (col < lo) | (col > hi)
-        if bad.any():
-            k = int(bad.argmax())
-            raise FlightsimError(f"{kind} on {channel} reaches {float(col[k]):g} at t = {float(t[k]):g} s, "
-                                 f"outside the cueing input envelope ({what}); lower the amplitude or rate")
-        step = np.abs(np.diff(col))
-        if (step > jump).any():
-            k = int((step > jump).argmax()) + 1
-            raise FlightsimError(f"{kind} on {channel} changes by {float(step[k - 1]):g} in one frame at "
-                                 f"t = {float(t[k]):g} s, outside the cueing input envelope ({what}); "
-                                 f"lower the amplitude or rate, or raise --rate-hz")
+    env = InputEnvelope.on(channel)
+    if env is not None:
+        env.check(table["t_s"], table[channel], kind)
     table.metadata["maneuver"] = {
         "kind": kind, "params": json.dumps(params), "channel": channel, "mode": mode,
         "duration_s": repr(float(duration_s)), "rate_hz": repr(float(rate_hz)), "qbar_psf": repr(float(qbar_psf)),
@@ -138,8 +206,12 @@ def register(app: typer.Typer) -> None:
         the signal is added to (or replaces) CHANNEL, MANGEN-style. Every sample of
         CHANNEL must stay inside the cueing core's input envelope.
         """
+        from flightsim.cli import check_output
         from maneuvers.io import write_frames
 
+        if out.suffix.lower() not in (".csv", ".mcap"):
+            raise FlightsimError(f"--out {out}: a history is written as CSV or MCAP; use .csv or .mcap")
+        check_output(out, "--out")
         table = build(kind, _params(param or []), duration_s, rate_hz, channel, mode, qbar_psf)
         write_frames(out, table)
         verb = "added to" if mode == "add" else "replacing"

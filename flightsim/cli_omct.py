@@ -39,11 +39,16 @@ def run_omct_cmd(config: str, plant: str | None, settings: list[str], tests: lis
         raise FlightsimError(f"--test {unknown[0]!r}: unknown test (choose from {', '.join(omct.TEST_NAMES)})")
     if plant is not None and plant not in PLANT_MODELS:
         raise FlightsimError(f"--plant: unknown plant {plant!r} (the OMCT needs a plant: {', '.join(PLANT_MODELS)})")
-    if qbar_psf is not None and not (math.isfinite(qbar_psf) and qbar_psf >= 0.0):
-        raise FlightsimError(f"--qbar: must be a dynamic pressure >= 0 psf, got {qbar_psf!r}")
-    if out is not None and out.exists() and not out.is_dir():
-        raise FlightsimError(f"--out {out}: exists and is not a folder")
+    if out is not None:
+        from flightsim.cli import check_output
+
+        check_output(out, "--out", folder=True, parents=True)
     (cfg,) = load_configs([config], settings)
+    if qbar_psf is not None:
+        lo, hi = cfg.safety.qbar_min_psf, cfg.safety.qbar_max_psf
+        if not lo <= qbar_psf <= hi:  # outside it the core holds q-bar as implausible: no response to test
+            raise FlightsimError(f"--qbar {qbar_psf:g}: outside the cueing input envelope, {lo:g} to {hi:g} psf "
+                                 "(safety.qbar_min_psf, safety.qbar_max_psf)")
     cfg = with_plant(cfg, plant, None)
     rows = omct.run_omct(cfg, tests or omct.TEST_NAMES, qbar_psf)
     qbar = cfg.schedule.qbar_lo_psf if qbar_psf is None else qbar_psf
@@ -82,7 +87,9 @@ def _print_table(cfg, qbar: float, rows: list[dict], written: list[Path]) -> Non
     console = Console(highlight=False, soft_wrap=True)  # a path or setting stays on one line
     names = list(dict.fromkeys(r["test"] for r in rows))
     grid = Table(title=f"OMCT of {cfg.name} with the {cfg.plant.model} plant at {qbar:g} psf",
-                 caption="gain / phase (deg) per test; * = an axis touched a clamp or stop during the fit",
+                 caption="gain / phase (deg) per test; gain: the cab's amplitude over the aircraft's, in like units "
+                         "(heave, tilt: ft/s² per ft/s²; roll: cab roll angle per aircraft roll angle, deg per deg); "
+                         "* = an axis touched a clamp or stop during the fit",
                  box=box.SIMPLE_HEAD)
     grid.add_column("rad/s", justify="right", no_wrap=True, min_width=6)
     for n in names:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import signal
 import sys
 import time
 from typing import Annotated, Optional
@@ -51,7 +53,7 @@ def platform_cmd(
     from flightsim.mavlink.platform import PlatformServer
 
     server = PlatformServer(listen, cfg, say)
-    say(f"motion base ({cfg.plant.model}, configuration {cfg.name}) listening on {listen}")
+    say(f"motion base ({cfg.plant.model}, configuration {cfg.name}) listening on {listen}; {_how_to_stop()}")
 
     def idle() -> bool:
         last = server.last_message_s
@@ -64,6 +66,16 @@ def platform_cmd(
         st = server.stats
         say(f"{st['setpoints']} set-points, {st['duplicate_or_late']} duplicate or late, "
             f"{st['frames_held_over']} frames held over lost set-points, {st['refused']} refused")
+
+
+def _how_to_stop() -> str:
+    """How this process stops: Ctrl-C, or (a job started with ``&`` from a script, or under ``nohup``,
+    inherits SIGINT ignored, and the CLI keeps that) SIGTERM by its process id."""
+    if signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
+        return "Ctrl-C stops it"
+    if signal.getsignal(signal.SIGTERM) is not signal.SIG_IGN:
+        return f"it ignores Ctrl-C (started in the background): stop it with kill {os.getpid()}"
+    return f"it ignores SIGINT and SIGTERM (as its parent did): stop it with kill -KILL {os.getpid()}"
 
 
 def register(app: typer.Typer) -> None:

@@ -103,19 +103,6 @@ def _out_paths(out: Path, names: list[str], fmt: str) -> list[Path]:
     return [out / (n.replace("/", "_") + "." + fmt) for n in names]
 
 
-def _check_target(target: Path, what: str, make_folder: bool = False) -> None:
-    """Refuse, before anything runs, an output that is a folder or in a folder that is missing or read-only."""
-    if target.is_dir():
-        raise FlightsimError(f"{what} {target}: is a folder; give a file name")
-    folder = target.parent
-    while make_folder and not folder.exists() and folder != folder.parent:
-        folder = folder.parent
-    if not folder.is_dir():
-        raise FlightsimError(f"{what} {target}: folder {target.parent} does not exist")
-    if not os.access(folder, os.W_OK | os.X_OK):
-        raise FlightsimError(f"{what} {target}: folder {folder} is not writable")
-
-
 def _progress(enabled: bool, total: int, label: str):
     """A rich progress bar on stderr (a terminal only), advanced by the returned callable."""
     if not enabled:
@@ -189,10 +176,12 @@ def run_replay(history: str, specs: list[str], plant: str | None, settings: list
     if len(set(names)) != len(names):
         raise FlightsimError(f"--config: names repeat ({', '.join(names)}); each configuration needs its own name")
     paths = _out_paths(out, names, fmt) if out is not None else []
-    for p in paths:
-        _check_target(p, "--out", make_folder=len(paths) > 1)
+    from flightsim.cli import check_output
+
+    if paths:
+        check_output(out, "--out", folder=paths[0] != out, parents=paths[0] != out)
     if plot is not None:
-        _check_target(plot, "--plot")
+        check_output(plot, "--plot")
     overrides = [parse_mangen(m) for m in mangen]
 
     from maneuvers.generators import apply_overrides
@@ -212,6 +201,10 @@ def run_replay(history: str, specs: list[str], plant: str | None, settings: list
             if missing:
                 raise FlightsimError(f"{history}: --plant none replays logged feedback, but the history has no "
                                      f"{', '.join(missing)} column{'s' if len(missing) > 1 else ''}")
+        if overrides:
+            from flightsim.cli_maneuver import check_overrides
+
+            check_overrides(stream, overrides, mangen, [c.safety for c in cfgs])
         run = Replay(cfgs, stream.dt_s, stream.names, plant, seed, history, stream.metadata)
         if len(paths) > 1:
             stack.callback(_remove_if_empty, _make_folders(paths[0].parent))
@@ -287,17 +280,20 @@ def _print_summary(history, stream, run, paths, plot) -> None:
     from rich.console import Console
     from rich.table import Table
 
+    from flightsim.metrics import GAIN_CAPTION
+
     console = Console(soft_wrap=True)  # a path stays on one line (tables keep their width)
     grid = Table(title=f"replay of {history} ({stream.n_frames} frames at {1.0 / stream.dt_s:.4g} Hz)",
                  caption="θ: commanded pitch (deg); at limit: frames any axis sat at a command clamp or the cab "
-                         "at a travel stop; held, fault: frames; corr, gain: cab a_z against aircraft a_z",
+                         f"at a travel stop; held, fault: frames; corr_az, gain_az_scaled: {run.cab_source} "
+                         f"against aircraft a_z. {GAIN_CAPTION}",
                  box=box.SIMPLE_HEAD)
-    for col in ("config", "θ rms", "θ max", "at limit", "held", "fault", "corr", "gain"):
+    for col in ("config", "θ rms", "θ max", "at limit", "held", "fault", "corr_az", "gain_az_scaled"):
         grid.add_column(col, justify="right", no_wrap=True)
     for s in run.summaries():
         grid.add_row(s.name, f"{s.rms_theta_cmd_deg:.2f}", f"{s.max_abs_theta_cmd_deg:.2f}",
                      str(s.frames_at_limit), str(s.frames_held), str(s.frames_fault),
-                     f"{s.az_correlation:.3f}", f"{s.az_gain:.4f}")
+                     f"{s.corr_az:.3f}", f"{s.gain_az_scaled:.3f}")
     console.print(grid)
     if run.replaced:
         shown = ", ".join(run.replaced[:3]) + (", ..." if len(run.replaced) > 3 else "")
@@ -327,7 +323,8 @@ def presets_cmd(
     rows = [(name, "" if preset_rating(name) is None else str(preset_rating(name)), load_config(name).description)
             for name in preset_names()]
     width = max(len(r[0]) for r in rows)
-    lines = ["presets (Gutridge Tables 5.1-5.6 and the final configuration; rating: the pilot's overall rating)", "",
+    lines = ["presets (Gutridge Tables 5.1-5.6 and the final configuration; rating: the pilot's overall rating, "
+             "1 = excellent, the best, to 5 = extremely poor, Fig. 5.1)", "",
              f"{'name':<{width}}  rating  description"]
     lines += [f"{name:<{width}}  {rating:>6}  {description}" for name, rating, description in rows]
     typer.echo("\n".join(lines))

@@ -40,7 +40,7 @@ def schedule_cmd(
 def run_schedule(anchors: list[str] | None, gain: str, design_gain: str, exact: bool, base: str | None,
                  out: Path | None, plot: Path | None, as_json: bool) -> dict:
     """The ``schedule`` command; no anchors: the thesis's (the defaults of ``cueing.config.ScheduleConfig``)."""
-    from flightsim.cli_replay import _check_target
+    from flightsim.cli import check_output
     from flightsim.schedule import Schedule, parse_anchor
 
     if anchors is None:
@@ -66,9 +66,10 @@ def run_schedule(anchors: list[str] | None, gain: str, design_gain: str, exact: 
         raise FlightsimError(f"--plot {plot}: the plot is written as PNG; name it *.png")
     for path, what in ((out, "--out"), (plot, "--plot")):
         if path is not None:
-            _check_target(path, what)
+            check_output(path, what)
     (q1, g1), (q2, g2) = sorted(parse_anchor(a, design_gain) for a in anchors)
     sch = Schedule(q1, g1, q2, g2, gain, not exact)
+    _check_sign(sch, anchors)
     text = sch.toml(base)
     # the file must load as a configuration: validate it before anything is written
     _validate(text, base)
@@ -88,14 +89,25 @@ def run_schedule(anchors: list[str] | None, gain: str, design_gain: str, exact: 
     if as_json:
         typer.echo(json.dumps(result, indent=2))
     else:
-        typer.echo(text, nl=False)
-        if result["zero_crossing_psf"] is not None:
-            typer.echo(f"# note: continued below {q1:g} psf the gain reaches 0 at {result['zero_crossing_psf']:.4g} "
-                       "psf and is negative below it", err=True)
+        if out is None:  # the configuration on stdout; written to --out, it is not repeated
+            typer.echo(text, nl=False)
         for path in (out, plot):
             if path is not None:
-                typer.echo(f"wrote {path}", err=True)
+                typer.echo(f"wrote {path}")
     return result
+
+
+def _check_sign(sch, anchors: list[str]) -> None:
+    """Refuse a rising schedule whose line, continued below its lower anchor, is negative at a q-bar the core
+    takes (from ``cueing.constants.QBAR_MIN_PSF``): a negative gain feeds back with the wrong sign."""
+    from cueing.constants import QBAR_MIN_PSF
+
+    if sch(QBAR_MIN_PSF) < -1e-9 * max(sch.gain_lo, sch.gain_hi):
+        raise FlightsimError(
+            f"--anchor {' --anchor '.join(anchors)}: the gain rises with q-bar, and the line the core continues "
+            f"below {sch.qbar_lo_psf:g} psf reaches 0 at {sch.zero_crossing_psf():.4g} psf and is negative below "
+            f"it (feedback of the wrong sign), inside the q-bar the core takes (from {QBAR_MIN_PSF:g} psf); "
+            "give the lower q-bar the higher gain, as the thesis's 134:2.5 and 411:0.6")
 
 
 def _validate(text: str, base: str | None) -> None:

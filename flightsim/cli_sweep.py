@@ -18,7 +18,8 @@ EXIT_FAILED_CASES = 1
 
 SWEEP_EPILOG = """\b
 Examples:
-  flightsim sweep thesis --out thesis/            # the 22 thesis presets, results.csv and report.html
+  flightsim sweep thesis --out thesis/            # the 22 thesis presets, results.csv, validation.csv, report.html
+  flightsim sweep validation --out val/           # the same on fc1 and fc2 flown at seeds 1, 2, 3
   flightsim sweep grid.toml --out runs/grid       # a spec: histories x configurations x grid (docs/sweeps.md)
   flightsim sweep grid.toml --out runs/grid --resume
   flightsim sweep grid.toml --scheduler tcp://10.0.0.5:8786   # on a Dask cluster
@@ -27,7 +28,10 @@ Exit code: 0 when every case ran, 1 when some failed (their rows say why), 2 on 
 
 
 def sweep_cmd(
-    spec: Annotated[str, typer.Argument(metavar="SPEC.toml|thesis", help="A sweep spec file, or 'thesis'.")],
+    spec: Annotated[str, typer.Argument(metavar="SPEC.toml|thesis|validation",
+                                        help="A sweep spec file, or a built-in sweep: 'thesis' (the 22 presets on "
+                                             "the shipped histories), 'validation' (on fc1 and fc2 flown at seeds "
+                                             "1, 2, 3).")],
     out: Annotated[Optional[Path], typer.Option(
         "--out", "-o", metavar="DIR", show_default="sweep-NAME",
         help="Folder for results.csv (results.parquet with pyarrow) and report.html.")] = None,
@@ -45,15 +49,19 @@ def sweep_cmd(
         raise FlightsimError(f"--workers: must be at least 1, got {workers}")
     if scheduler is not None and "://" not in scheduler:
         raise FlightsimError(f"--scheduler {scheduler!r}: give the scheduler's address, e.g. tcp://HOST:8786")
-    from flightsim.sweep.spec import load_spec, thesis_spec
+    from flightsim.sweep.spec import BUILTIN_SWEEPS, load_spec, thesis_spec
 
-    if spec == "thesis" and not Path(spec).exists():
-        sw = thesis_spec()
+    if spec in BUILTIN_SWEEPS and not Path(spec).exists():
+        sw = thesis_spec(spec)
     else:
         if not spec.endswith(".toml") and not Path(spec).exists():
-            raise FlightsimError(f"sweep {spec!r}: not a spec file (.toml) and not a built-in sweep (thesis)")
+            raise FlightsimError(f"sweep {spec!r}: not a spec file (.toml) and not a built-in sweep "
+                                 f"({', '.join(BUILTIN_SWEEPS)})")
         sw = load_spec(spec)
     out = out if out is not None else Path(f"sweep-{sw.name}")
+    from flightsim.cli import check_output
+
+    check_output(out, "--out", folder=True, parents=True)
     from flightsim.sweep.runner import run_sweep
 
     res = run_sweep(sw, out, resume=resume, scheduler=scheduler, workers=workers, progress=not quiet,

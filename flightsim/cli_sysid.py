@@ -86,11 +86,11 @@ def run_sysid(source, config, settings, band, amplitude_v, duration_s, seed, rat
         raise FlightsimError(f"--out {out}: the fitted plant is written as a configuration; name it *.toml")
     if record is not None and (is_table or record.suffix.lower() not in TABLE_SUFFIXES):
         raise FlightsimError(f"--record {record}: records a model run, as .csv or .mcap")
-    from flightsim.cli_replay import _check_target
+    from flightsim.cli import check_output
 
     for path, what in ((plot, "--plot"), (out, "--out"), (record, "--record")):
         if path is not None:
-            _check_target(path, what)
+            check_output(path, what)
     for name, v in (("--amplitude-v", amplitude_v), ("--duration-s", duration_s), ("--rate-hz", rate_hz),
                     ("--segment-s", segment_s)):
         if not v > 0.0 or v != v or v == float("inf"):
@@ -101,12 +101,21 @@ def run_sysid(source, config, settings, band, amplitude_v, duration_s, seed, rat
         raise FlightsimError(f"--order {order}: must be 1 to 8 (the 'lti' plant's largest order)")
     if num_order is not None and order is None:
         raise FlightsimError("--num-order needs --order")
-    if order is not None and origin_zeros > order:
-        raise FlightsimError(f"--origin-zeros {origin_zeros}: more than --order {order}")
 
     import numpy as np
 
     from flightsim import sysid
+
+    most = sysid.MAX_DEN_ORDER if order is None else order
+    if not 0 <= origin_zeros <= most:
+        raise FlightsimError(f"--origin-zeros {origin_zeros}: must be 0 to {most} "
+                             + ("(--order)" if order is not None else "(the largest order the fit chooses)"))
+    if num_order is not None and not origin_zeros <= num_order <= order:
+        raise FlightsimError(f"--num-order {num_order}: must be between --origin-zeros {origin_zeros} and "
+                             f"--order {order} (a proper model)")
+    if not is_table:
+        sysid.check_band(band, 1.0 / rate_hz)
+        sysid.check_segments(int(round(duration_s * rate_hz)), 1.0 / rate_hz, segment_s)
 
     truth = None
     if is_table:

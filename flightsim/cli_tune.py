@@ -32,11 +32,11 @@ def run_tune(history: str, algorithm: str, objective: str, constraints: list[str
     if popsize < 1 or maxiter < 1:
         raise FlightsimError(f"--popsize and --maxiter must be at least 1, got {popsize} and {maxiter}")
     if out is not None:
-        from flightsim.cli_replay import _check_target
+        from flightsim.cli import check_output
 
         if out.suffix.lower() != ".toml":
             raise FlightsimError(f"--out {out}: the configuration is written as TOML; name it *.toml")
-        _check_target(out, "--out")
+        check_output(out, "--out")
     from flightsim.cli_replay import open_history_arg
     from maneuvers.io import CHUNK_FRAMES
 
@@ -69,6 +69,8 @@ def _print_result(history: str, res, out: Path | None) -> None:
     console.print(f"{res.objective} = {res.value:.6g}")
     for k, v in res.constraints.items():
         console.print(f"{k} = {v:.6g}")
+    if res.note:
+        console.print(res.note)
     if not res.feasible:
         console.print("warning: no candidate met every constraint; the best shown breaks one "
                       "(widen the bounds, relax the constraint, or raise --maxiter)")

@@ -21,11 +21,17 @@ steps 3-15) per unit KP:
 
     L(s) = Sc1 g Sc2 * tau s/(tau s + 1) * (-R2D/XMP) * 1/s^2 * (V/deg) * G_plant(s) * (-g/V) * LPBF/(s + LPBF)
 
-with G_plant the plant's pitch command volts -> accelerometer volts. When its
+with G_plant the plant's in-band model, pitch command volts -> accelerometer
+volts (``design_plant_tf``: the identified H_id of eq. 3.4 for the rigid beam and
+the identified plant, as the thesis designed; an lti plant itself). When its
 final value is finite and nonzero the design is done on L/L(0) as in the thesis
-and the configuration's gains are K/L(0); when a zero at the origin remains (the
-rigid beam, whose s^2 cancels both integrators and leaves the high-pass zero)
-there is no final value to normalise by and the design is done on L itself.
+and the configuration's gains are K/L(0); when a zero at the origin remains (a
+plant whose s^2 cancels both integrators and leaves the high-pass zero: the
+rigid beam's own loop, an lti fit with two origin zeros) there is no final
+value to normalise by and the design is done on L itself. ``plant_poles`` then
+closes the configured plant's own full loop at the designed gain, with the
+core's neutral return of the position integrators (options.neutral_return_rad_s,
+0.15 rad/s: below the band, like the plants' low-frequency behaviour).
 
 python-control (the field's library, with MATLAB's tf/minreal/feedback/rlocus
 semantics) builds the loops, cancels the pairs and closes them; the gain at a
@@ -77,6 +83,8 @@ class Loop:
     final_value: float  # lim s->0 of reduced (eq. 4.8); 0 when a zero at the origin remains
     normalisation: str  # "final value" or "none (...)"
     source: str
+    plant_model: str = "H_xy of App. B tf4, as printed"  # the plant model the loop is built on
+    plant_tf: tuple | None = None  # its (num, den), pitch command volts -> accelerometer volts
 
 
 def thesis_loop() -> Loop:
@@ -85,30 +93,66 @@ def thesis_loop() -> Loop:
     k1, k2, k3, k4, k5 = THESIS_K
     integ = ct.tf([1.0], [1.0, 0.0])
     raw = (k1 * ct.tf(*THESIS_HP) * k2 * integ * integ * k3 * ct.tf(*THESIS_HXY) * ct.tf(*THESIS_LP) * k4 * k5)
-    return _normalise(raw, "thesis (App. B ClassicalPI.m, eq. 4.7)")
+    loop = _normalise(raw, "thesis (App. B ClassicalPI.m, eq. 4.7)")
+    return dataclasses.replace(loop, plant_tf=tuple(np.asarray(c, float) for c in THESIS_HXY))
 
 
-def config_loop(cfg) -> Loop:
-    """The core's AF loop per unit KP for ``cfg`` (a ``CueingConfig``) with its plant's transfer function.
+def design_plant_tf(plant_cfg) -> tuple[np.ndarray, np.ndarray, str]:
+    """The in-band model of the plant the design runs on: (num, den, what it is).
 
-    The plant enters as its small-signal pitch command volts -> accelerometer
-    volts (``Plant.pitch_accel_tf``: continuous, whatever the frame time it is built for).
+    The thesis designed on its identified model (eq. 3.4) of the band it measured
+    (0.1-25 Hz): ``identified`` and ``rigid-beam`` design on that model, H_id
+    calibrated to this plant's beam at 1 Hz (``cueing.plant.build.identified_band_tf``),
+    without the identified model's low-frequency extension (its second zero at the
+    origin below 0.0628 rad/s) or the beam's s^2, either of which leaves the washout's
+    zero at s = 0 and no final value; ``lti`` (a user's or ``sysid``'s fit) designs on
+    itself.
+    """
+    from cueing.plant import build_plant
+    from cueing.plant.build import identified_band_tf
+
+    if plant_cfg.model == "lti":
+        num, den = build_plant(plant_cfg, 1.0 / 60.0).pitch_accel_tf()
+        return np.asarray(num, float), np.asarray(den, float), "the plant's own lti model"
+    num, den = identified_band_tf(plant_cfg)
+    return num, den, "the identified in-band model H_id (eq. 3.4, calibrated to this beam at 1 Hz)"
+
+
+def config_loop(cfg, in_band: bool = True) -> Loop:
+    """The core's AF loop per unit KP for ``cfg`` (a ``CueingConfig``) on its plant.
+
+    ``in_band``: the plant enters as its in-band model (``design_plant_tf``) and the
+    position integrators as the thesis's 1/s^2; else the plant as its full
+    small-signal pitch command volts -> accelerometer volts (``Plant.pitch_accel_tf``)
+    and the integrators as the core runs them, with the neutral return
+    1/(s^2 + 2 z_r w_r s + w_r^2) when ``options.neutral_return_rad_s`` w_r > 0
+    (docs/cueing-frame-spec.md, "Neutral return"): the loop at every frequency.
+    Both continuous, whatever the frame time.
     """
     ct = _control()
     from cueing.constants import G_FPS2, R2D
     from cueing.plant import build_plant
 
-    plant_tf = build_plant(cfg.plant, 1.0 / 60.0).pitch_accel_tf()
+    if in_band:
+        num, den, what = design_plant_tf(cfg.plant)
+    else:
+        num, den = build_plant(cfg.plant, 1.0 / 60.0).pitch_accel_tf()
+        what = "the plant's own model"
     h, lim, acc = cfg.heave, cfg.limits, cfg.accel
     gain = h.sc1 * G_FPS2 * h.sc2 * (-R2D / lim.xmp_ft) * lim.pitch_v_per_deg * (-acc.g_per_v)
     if gain == 0.0:
         raise FlightsimError(f"configuration '{cfg.name}': heave.sc2 = 0 opens the feedback loop; nothing to design")
-    integ = ct.tf([1.0], [1.0, 0.0])
+    wr, zr = cfg.options.neutral_return_rad_s, cfg.options.neutral_return_zeta
+    if in_band or wr == 0.0:
+        integrators = ct.tf([1.0], [1.0, 0.0, 0.0])
+    else:
+        integrators = ct.tf([1.0], [1.0, 2.0 * zr * wr, wr * wr])
     hp = ct.tf([h.tau_il_s, 0.0], [h.tau_il_s, 1.0])
     lp = ct.tf([h.accel_lp_rad_s], [1.0, h.accel_lp_rad_s])
-    plant = ct.tf(np.asarray(plant_tf[0], float), np.asarray(plant_tf[1], float))
-    raw = gain * hp * integ * integ * plant * lp
-    return _normalise(raw, f"configuration '{cfg.name}', plant '{cfg.plant.model}'")
+    plant = ct.tf(np.asarray(num, float), np.asarray(den, float))
+    raw = gain * hp * integrators * plant * lp
+    loop = _normalise(raw, f"configuration '{cfg.name}', plant '{cfg.plant.model}'")
+    return dataclasses.replace(loop, plant_model=what, plant_tf=(np.asarray(num, float), np.asarray(den, float)))
 
 
 def _normalise(raw, source: str) -> Loop:
@@ -223,6 +267,14 @@ def design(loop: Loop, zeta: float = THESIS_ZETA, pi_zero: float = THESIS_PI_ZER
     return Design(loop, zeta, pi_zero, kp, kp2, -pi_zero * kp2, closed_p, closed_pi, cross_p, cross_pi)
 
 
+def plant_poles(cfg, kp: float) -> list[dict]:
+    """Closed-loop poles (``pole_table``) of ``cfg``'s own plant, its full model at every frequency, in the
+    continuous AF loop as the core runs it (``config_loop(in_band=False)``) at configuration gain
+    ``heave.kp = kp`` (P control)."""
+    ct = _control()
+    return pole_table(ct.feedback(kp * config_loop(cfg, in_band=False).reduced, 1))
+
+
 def _upper(poles) -> list[complex]:
     return sorted((complex(p) for p in poles if p.imag >= -1e-12), key=lambda p: abs(p))
 
@@ -268,6 +320,15 @@ def locus_points(sys, k_max: float, n: int = 600) -> np.ndarray:
 
 def plot(d: Design, file, title: str, config_units: bool = True) -> None:
     """Root loci (Figs. 4.5, 4.6 and the PI locus), step (Figs. 4.7, 4.10) and sines (Figs. 4.11, 4.12)."""
+    import matplotlib.pyplot as plt
+
+    fig = figure(d, title, config_units)
+    fig.savefig(file, dpi=100, format="png")
+    plt.close(fig)
+
+
+def figure(d: Design, title: str, config_units: bool = True):
+    """The figure ``plot`` writes (a matplotlib Figure, Agg), its gains and normalisation in a footer."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -333,14 +394,14 @@ def plot(d: Design, file, title: str, config_units: bool = True) -> None:
     ax.legend(fontsize=7, loc="lower right")
     ax.grid(True, lw=0.3)
     g = d.config_gains()
-    lines = [f"{d.loop.normalisation}; final value {d.loop.final_value:.5g}",
-             f"P: K_p = {d.kp_p:.4g}, closed-loop DC {d.closed_loop_dc:.3f}",
+    gains = [f"P: K_p = {d.kp_p:.4g}, closed-loop DC {d.closed_loop_dc:.3f}",
              f"PI: K_p = {d.kp_pi:.4g}, K_i = {d.ki_pi:.4g} (zero {d.pi_zero:g})"]
     if config_units:
-        lines.append(f"configuration: heave.kp {g['kp_p']:.4g} (P); heave.kp {g['kp_pi']:.4g}, "
+        gains.append(f"configuration: heave.kp {g['kp_p']:.4g} (P); heave.kp {g['kp_pi']:.4g}, "
                      f"heave.ki_per_s {g['ki_pi']:.4g} (PI)")
+    footer = [f"plant model: {d.loop.plant_model}; {d.loop.normalisation}; final value {d.loop.final_value:.5g}",
+              "   |   ".join(gains)]
     fig.suptitle(title, fontsize=10)
-    fig.text(0.01, 0.005, "   |   ".join(lines), fontsize=8, family="monospace")
-    fig.tight_layout(rect=(0.0, 0.03, 1.0, 1.0))
-    fig.savefig(file, dpi=100, format="png")
-    plt.close(fig)
+    fig.text(0.01, 0.005, "\n".join(footer), fontsize=8, family="monospace", va="bottom")
+    fig.tight_layout(rect=(0.0, 0.045, 1.0, 1.0))
+    return fig

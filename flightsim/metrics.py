@@ -37,11 +37,14 @@ import numpy as np
 from cueing.constants import G_FPS2
 
 METRIC_NAMES = (
-    "corr_az", "gain_az", "lag_az_ms", "corr_cmd_meas", "meas_over_cmd", "gain_1rad", "phase_1rad_deg",
+    "corr_az", "gain_az_scaled", "lag_az_ms", "corr_cmd_meas", "meas_over_cmd", "gain_1rad", "phase_1rad_deg",
     "fidelity", "perceived_err_rms", "false_cue_frac", "limit_time_frac", "max_pitch_deg", "end_pitch_deg",
     "jerk_rms",
     # beyond the contract's fourteen
     "gain_cmd_meas", "lag_cmd_meas_ms", "coherence_1rad", "perceived_exceed_frac",
+    # the cue's size, the pitch rotation and tilt the pilot feels, and the a-priori composite (docs/metrics.md)
+    "az_cab_rms_mps2", "fidelity_gain_scaled", "rot_cue_exceed_frac", "tilt_false_cue_frac", "jerk_exceed_frac",
+    "phase_defect", "cue_defect_score",
 )
 """Result columns of :func:`run_metrics`, in order."""
 
@@ -68,12 +71,36 @@ OTOLITH_TAU_S_S = 0.66
 # Sinacori's motion-fidelity regions at 1 rad/s, as revised for translational
 # cues by Schroeder (NASA/TP-1999-208766): gain (motion/aircraft) and phase
 # distortion |phase| (deg). See docs/metrics.md for the provenance of these numbers.
+# how the summaries of fly and replay say what gain_az_scaled is (one name for one quantity everywhere)
+GAIN_CAPTION = ("gain_az_scaled: Sc1 x the least-squares gain of the cab's a_z increment on the aircraft's; "
+                "1 is the cue the AF reference asks for (a_z/Sc1, Sc1 = heave.sc1, 50)")
 FIDELITY_HIGH_GAIN_MIN = 0.6
 FIDELITY_HIGH_PHASE_MAX_DEG = 20.0
 FIDELITY_MEDIUM_GAIN_MIN = 0.3
 FIDELITY_MEDIUM_PHASE_MAX_DEG = 40.0
 COHERENCE_MIN = 0.5
 """Below this squared coherence at 1 rad/s the cab's 1 rad/s motion is mostly not the aircraft's: ``low``."""
+
+# Semicircular-canal model with adaptation (Telban & Cardullo, NASA/CR-2005-213747), perceived angular
+# rate over angular rate: tau_L tau_a s^2 / ((tau_L s + 1)(tau_a s + 1)); the cupula's short time constant
+# (5 ms) lies beyond the 30 Hz Nyquist frequency of a 60 Hz frame and is left out.
+CANAL_TAU_L_S = 5.73
+CANAL_TAU_A_S = 80.0
+PITCH_RATE_THRESHOLD_DPS = 3.6
+"""Pitch-rate perception threshold of Reid & Nahon's washout study (the thesis's refs. [4-6]), as usually quoted."""
+
+LIMIT_TOL = 1.0e-4
+"""A value within this of a clamp or stop counts as at it (deg for the angles, V for the servo commands):
+50 times the float32 rounding of a +-20 deg angle sent over a link (a networked base reports the -10 deg
+stop as -9.9999997), far below any motion the pilot could feel. ``limit_bounds`` applies it on every path."""
+
+COMPOSITE_WEIGHTS = {
+    "false_cue_frac": 2.0, "rot_cue_exceed_frac": 2.0, "tilt_false_cue_frac": 2.0, "limit_time_frac": 2.0,
+    "perceived_exceed_frac": 1.0, "jerk_exceed_frac": 1.0, "phase_defect": 1.0,
+}
+"""``cue_defect_score``'s weights, fixed before any rating was compared (docs/metrics.md, the protocol):
+false cues (a cue in the wrong direction, or one the visual scene does not show) and the stops 2, a
+scaled or missing cue, the jerk and the phase distortion 1 (Cleij et al.: false cues weigh more)."""
 
 
 # ------------------------------------------------------------------ shapes
@@ -163,7 +190,10 @@ def lag_ms(x, y, dt_s: float, max_lag_s: float = MAX_LAG_S):
     parabola through c at the peak and its two neighbours (sub-frame).
 
     Positive when y follows x. Source: cross-correlation time-delay estimate
-    (Knapp & Carter 1976, the unweighted case). nan for a constant signal.
+    (Knapp & Carter 1976, the unweighted case). nan for a constant signal, and
+    nan when the largest correlation lies on the search bound: no delay within
+    +-max_lag_s (a washed-out cue against a low-frequency input often has none),
+    which reporting the bound itself would hide.
     """
     return _out(_lag_ms(_centred(x), _centred(y), dt_s, max_lag_s), x, y)
 
@@ -181,7 +211,8 @@ def _lag_ms(xc: np.ndarray, yc: np.ndarray, dt_s: float, max_lag_s: float = MAX_
         frac = np.where((k == k_in) & (den < 0.0), 0.5 * (c0 - c2) / den, 0.0)
     lag = (lags[k] + frac) * dt_s * 1000.0
     flat = np.einsum("ij,ij->i", xc, xc) * np.einsum("ij,ij->i", yc, yc) == 0.0
-    return np.where(flat, np.nan, lag)
+    on_bound = (k == 0) | (k == c.shape[-1] - 1)
+    return np.where(flat | on_bound, np.nan, lag)
 
 
 def rms_ratio(num, den):
@@ -239,7 +270,8 @@ def frequency_response(x, y, dt_s: float, omega_rad_s: float = OMEGA_1RAD_S):
 
 def fidelity_region(gain, phase_deg, coherence=None):
     """Sinacori region, as revised by Schroeder (NASA/TP-1999-208766), of a motion
-    gain and phase at 1 rad/s: ``high`` when g >= 0.6 and |phase| <= 20 deg,
+    gain and phase at 1 rad/s (``run_metrics`` gives it the gain scaled by Sc1,
+    ``fidelity_gain_scaled``): ``high`` when g >= 0.6 and |phase| <= 20 deg,
     ``medium`` when g >= 0.3 and |phase| <= 40 deg, else ``low``.
 
     A gain above 1 (more motion than the aircraft) counts as its inverse 1/g
@@ -335,6 +367,79 @@ def false_cue_frac(f_aircraft_mps2, f_cab_mps2, threshold_mps2: float = PERCEPTI
     return _out(_share_above(c * s, threshold_mps2), f_aircraft_mps2, f_cab_mps2)
 
 
+def canal_filter(dt_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """(b, a), a[0] = 1, of :func:`rot_cue_exceed_frac`'s canal model at frame time ``dt_s`` (Tustin)."""
+    from scipy import signal
+
+    b_s = [CANAL_TAU_L_S * CANAL_TAU_A_S, 0.0, 0.0]
+    a_s = [CANAL_TAU_L_S * CANAL_TAU_A_S, CANAL_TAU_L_S + CANAL_TAU_A_S, 1.0]
+    b, a = signal.bilinear(b_s, a_s, fs=1.0 / dt_s)
+    return b / a[0], a / a[0]
+
+
+def rot_cue_exceed_frac(pitch_deg, dt_s: float, threshold_dps: float = PITCH_RATE_THRESHOLD_DPS):
+    """Share of frames in which the cab's pitch rotation is felt: |H_scc(q_cab)| above the pitch-rate
+    threshold (3.6 deg/s), q_cab = (theta[k] - theta[k-1]) / dt (0 at the first frame, the cab at rest),
+
+        H_scc(s) = tau_L tau_a s^2 / ((tau_L s + 1)(tau_a s + 1)),  tau_L = 5.73 s, tau_a = 80 s
+
+    (Telban & Cardullo's canal model with adaptation, on angular rate). The beam makes heave by pitching
+    the cab, and the core is not given the aircraft's pitch rate: a felt rotation is one the visual scene
+    does not show, a false cue in Cleij's sense."""
+    from scipy import signal
+
+    th = _cols(pitch_deg)
+    q = np.zeros_like(th)
+    q[:, 1:] = np.diff(th, axis=-1) / dt_s
+    b, a = canal_filter(dt_s)
+    return _out(_share_above(np.abs(signal.lfilter(b, a, q, axis=-1)), threshold_dps), pitch_deg)
+
+
+def tilt_false_cue_frac(pitch_deg, f_x_aircraft_mps2, dt_s: float,
+                        threshold_mps2: float = PERCEPTION_THRESHOLD_MPS2):
+    """Share of frames with a false surge cue from the cab's tilt: the otolith-perceived tilt
+    c = H_oto(g sin theta_cab) beyond the perception threshold while the aircraft's perceived surge
+    a = H_oto(df_x) is not beyond it with the same sign (df_x: the aircraft's body-x specific force less
+    its value at the first frame, where the cab engages level). A pitched cab tilts gravity into the
+    pilot's x axis (nose down: pressed into the straps); the beam has no surge channel of its own (tilt
+    coordination off), so an aircraft surge the cab does not give is a missing cue, not counted here."""
+    th = _cols(pitch_deg)
+    fx = _cols(f_x_aircraft_mps2)
+    c = _cols(otolith((G_FPS2 * M_PER_FT * np.sin(np.radians(th))).T, dt_s))
+    a = _cols(otolith((fx - fx[:, :1]).T, dt_s))
+    matched = ((a > threshold_mps2) & (c > 0.0)) | ((a < -threshold_mps2) & (c < 0.0))
+    false = (np.abs(c) > threshold_mps2) & ~matched
+    return _out(np.count_nonzero(false, axis=-1) / th.shape[-1], pitch_deg, f_x_aircraft_mps2)
+
+
+def jerk_exceed_frac(f_cab_mps2, dt_s: float, threshold_mps2: float = PERCEPTION_THRESHOLD_MPS2):
+    """Share of frames in which the cab's specific force changed by more than the perception threshold
+    over the otolith's short time constant tau_s = 0.66 s: |f[k] - f[k - m]| > 0.17 m/s^2,
+    m = round(tau_s / dt) (a jerk above 0.26 m/s^3 held over tau_s: the "bouncy" motion; our reading,
+    no published jerk threshold was found). Frames k < m count as below."""
+    f = _cols(f_cab_mps2)
+    m = max(1, int(round(OTOLITH_TAU_S_S / dt_s)))
+    hits = np.count_nonzero(np.abs(f[:, m:] - f[:, :-m]) > threshold_mps2, axis=-1) if f.shape[-1] > m \
+        else np.zeros(f.shape[0])
+    return _out(hits / f.shape[-1], f_cab_mps2)
+
+
+def phase_defect(phase_deg):
+    """Phase distortion at 1 rad/s graded across the Sinacori-Schroeder phase bands:
+    clip((|phase| - 20) / (40 - 20), 0, 1): 0 within the high-fidelity band, 1 beyond the medium one."""
+    ph = np.abs(np.asarray(phase_deg, dtype=np.float64))
+    span = FIDELITY_MEDIUM_PHASE_MAX_DEG - FIDELITY_HIGH_PHASE_MAX_DEG
+    d = np.clip((ph - FIDELITY_HIGH_PHASE_MAX_DEG) / span, 0.0, 1.0)
+    return d.item() if d.ndim == 0 else d
+
+
+def cue_defect_score(parts: Mapping[str, object]):
+    """The a-priori composite: sum_i w_i c_i / sum_i w_i over ``COMPOSITE_WEIGHTS``, each c_i a share in
+    [0, 1] (of frames, or the graded phase defect), so the score is in [0, 1]: 0 = no perceptible defect."""
+    total = sum(COMPOSITE_WEIGHTS.values())
+    return sum(w * np.asarray(parts[k], dtype=np.float64) for k, w in COMPOSITE_WEIGHTS.items()) / total
+
+
 def jerk_rms(f_cab_mps2, dt_s: float):
     """RMS jerk of the cab (m/s^3): sqrt(mean(((f[k+1] - f[k]) / dt)^2)) of its specific force."""
     return _out(_rms(np.diff(_cols(f_cab_mps2), axis=-1)) / dt_s, f_cab_mps2)
@@ -346,10 +451,10 @@ def jerk_rms(f_cab_mps2, dt_s: float):
 # where each limit is read from a ``CueingConfig``: the one declaration of the fields of ``Limits``
 _LIMIT_FIELDS = {
     "sc1": lambda c: c.heave.sc1,
-    "pitch_cmd_min_deg": lambda c: c.limits.pitch_min_deg,
-    "pitch_cmd_max_deg": lambda c: c.limits.pitch_max_deg,
-    "roll_cmd_max_deg": lambda c: c.limits.roll_max_deg,
-    "yaw_cmd_max_deg": lambda c: c.limits.yaw_max_deg,
+    "pitch_cmd_min_deg": lambda c: c.command_limits()[0],  # the core's envelope (cueing.config)
+    "pitch_cmd_max_deg": lambda c: c.command_limits()[1],
+    "roll_cmd_max_deg": lambda c: c.command_limits()[2],
+    "yaw_cmd_max_deg": lambda c: c.command_limits()[3],
     "volt_limit_v": lambda c: c.limits.volt_limit_v,
     "pitch_travel_min_deg": lambda c: c.plant.pitch_min_deg,
     "pitch_travel_max_deg": lambda c: c.plant.pitch_max_deg,
@@ -410,8 +515,9 @@ def _at_or_beyond(a, lo, hi) -> np.ndarray | None:
 
 
 def _limit_tests(L: Limits) -> tuple:
-    """(column, low, high) of each clamp and stop :func:`limit_time_frac` tests."""
-    return (
+    """(column, low, high) of each clamp and stop :func:`limit_time_frac` tests, ``LIMIT_TOL`` inside
+    each bound: a value at or beyond the returned bound counts (the one rule of every path)."""
+    tests = (
         ("theta_cmd_deg", L.pitch_cmd_min_deg, L.pitch_cmd_max_deg),
         ("phi_cmd_deg", -np.asarray(L.roll_cmd_max_deg), L.roll_cmd_max_deg),
         ("psi_cmd_deg", -np.asarray(L.yaw_cmd_max_deg), L.yaw_cmd_max_deg),
@@ -422,11 +528,13 @@ def _limit_tests(L: Limits) -> tuple:
         ("phi_meas_deg", L.roll_travel_min_deg, L.roll_travel_max_deg),
         ("psi_meas_deg", L.yaw_travel_min_deg, L.yaw_travel_max_deg),
     )
+    return tuple((name, np.asarray(lo, dtype=np.float64) + LIMIT_TOL, np.asarray(hi, dtype=np.float64) - LIMIT_TOL)
+                 for name, lo, hi in tests)
 
 
 def limit_bounds(limits: Limits, n: int) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:
     """The columns :func:`limit_time_frac` tests and their bounds as (columns, n) arrays lo and hi
-    (a value at or beyond one counts), for ``n`` runs."""
+    (a value at or beyond one counts: each clamp or stop with ``LIMIT_TOL`` inside it), for ``n`` runs."""
     tests = _limit_tests(limits)
     lo, hi = np.empty((len(tests), n)), np.empty((len(tests), n))
     for q, (_, low, high) in enumerate(tests):
@@ -438,7 +546,7 @@ def limit_time_frac(table: Mapping[str, np.ndarray], limits: Limits | None = Non
     """Share of frames in which any axis sits at a command clamp or a travel stop:
     any of theta/phi/psi_cmd_deg at its clamp (the core's [min, max] or +-max),
     |pitch/roll/yaw_cmd_v| at the volt limit, or a measured angle
-    theta/phi/psi_meas_deg on the plant's stop (the plant holds it exactly there).
+    theta/phi/psi_meas_deg on the plant's stop, each within ``LIMIT_TOL`` of its bound.
     Columns that the table lacks (open loop: no measured angles) are skipped."""
     L = limits or Limits()
     hit = None
@@ -501,7 +609,11 @@ columns of :func:`limit_time_frac` (a sweep records only these and counts the fr
 
 COLUMNS_READ = SERIES_READ + ("theta_cmd_deg", "phi_cmd_deg", "psi_cmd_deg", "pitch_cmd_v", "roll_cmd_v", "yaw_cmd_v",
                               "phi_meas_deg", "psi_meas_deg")
-"""Every frame-table column :func:`run_metrics` reads."""
+"""Every frame-table column :func:`run_metrics` reads of the core and the plant (and ``az_fps2``)."""
+
+SURGE_READ = "ax_fps2"
+"""The aircraft's surge specific force, which :func:`run_metrics` reads for ``tilt_false_cue_frac`` when the
+table has it (without it the aircraft's surge is taken as constant)."""
 
 
 def _contiguous(a) -> np.ndarray:
@@ -537,7 +649,7 @@ def run_metrics(table: Mapping[str, np.ndarray], dt_s: float, limits: Limits | N
     L = limits or Limits()
     # each column into time-contiguous rows (a copy only for another layout, such as the
     # (configs, frames, columns) output of run_closed_loop: every later pass would pay for its stride)
-    table = {k: _contiguous(v) for k, v in table.items() if k in COLUMNS_READ}
+    table = {k: _contiguous(v) for k, v in table.items() if k in COLUMNS_READ or k == SURGE_READ}
     sc1 = np.asarray(L.sc1, dtype=np.float64)
     x = table["az_fps2"] + G_FPS2
     cmd, accel = table["azhf_fps2"], table["accel_filt_g"]
@@ -558,17 +670,26 @@ def run_metrics(table: Mapping[str, np.ndarray], dt_s: float, limits: Limits | N
         # x/Sc1 against y: r is scale-free, the gain Sc1 times that of y on x
         per_config = (x, y) if sc1.size == 1 else (x, y, sc1[None, :])  # one Sc1 each: an array even for 1-D signals
         r["corr_az"] = _out(_ratio(sxy, np.sqrt(sxx * syy)) * np.ones(sc1.shape), *per_config)
-        r["gain_az"] = _out(sc1 * _ratio(sxy, sxx), *per_config)
+        r["gain_az_scaled"] = _out(sc1 * _ratio(sxy, sxx), *per_config)
+        r["az_cab_rms_mps2"] = _out(np.sqrt(syy / y.shape[0]) * M_PER_FT, x, y)
         gain, phase, coh = frequency_response(x, y, dt_s)
         r["gain_1rad"], r["phase_1rad_deg"], r["coherence_1rad"] = gain, phase, coh
-        r["fidelity"] = fidelity_region(gain, phase, coh)
+        r["fidelity_gain_scaled"] = _out(sc1 * np.asarray(gain), *per_config)
+        r["fidelity"] = fidelity_region(r["fidelity_gain_scaled"], phase, coh)
         for name in ("lag_az_ms", "perceived_err_rms", "perceived_exceed_frac", "false_cue_frac", "jerk_rms"):
             r[name] = _out(red[name], x, y)
+        fx = table[SURGE_READ] * M_PER_FT if SURGE_READ in table else np.zeros(x.shape[0])
+        r["rot_cue_exceed_frac"] = _out(rot_cue_exceed_frac(pitch, dt_s), x, y)
+        r["tilt_false_cue_frac"] = _out(tilt_false_cue_frac(pitch, fx, dt_s), x, y)
+        r["jerk_exceed_frac"] = _out(jerk_exceed_frac(y * M_PER_FT, dt_s), x, y)
+        r["phase_defect"] = phase_defect(phase)
     else:
         n = None if cmd.ndim == 1 else cmd.shape[1]
         nan = float("nan") if n is None else np.full(n, np.nan)
-        for name in ("corr_az", "gain_az", "lag_az_ms", "gain_1rad", "phase_1rad_deg", "coherence_1rad",
-                     "perceived_err_rms", "perceived_exceed_frac", "false_cue_frac", "jerk_rms"):
+        for name in ("corr_az", "gain_az_scaled", "lag_az_ms", "gain_1rad", "phase_1rad_deg", "coherence_1rad",
+                     "perceived_err_rms", "perceived_exceed_frac", "false_cue_frac", "jerk_rms", "az_cab_rms_mps2",
+                     "fidelity_gain_scaled", "rot_cue_exceed_frac", "tilt_false_cue_frac", "jerk_exceed_frac",
+                     "phase_defect"):
             r[name] = nan
         r["fidelity"] = "" if n is None else np.full(n, "", dtype="<U6")
     scm, scc, smm = red["scm"], red["scc"], red["smm"]
@@ -579,6 +700,7 @@ def run_metrics(table: Mapping[str, np.ndarray], dt_s: float, limits: Limits | N
     r["limit_time_frac"] = r_limit
     r["max_pitch_deg"] = _out(red["max_pitch_deg"], pitch)
     r["end_pitch_deg"] = _out(red["end_pitch_deg"], pitch)
+    r["cue_defect_score"] = r["phase_defect"] if not closed else _out(cue_defect_score(r), *per_config)
     return {name: r[name] for name in METRIC_NAMES}
 
 

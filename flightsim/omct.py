@@ -64,17 +64,22 @@ class OmctTest:
     channel: str  # the aircraft input column driven by the sine
     title: str
     response: str  # what the gain compares
+    gain_label: str  # the gain as a ratio, with the units of its two amplitudes
 
 
 TESTS = (
     OmctTest("heave", "az_fps2", "heave: a_z -> cab specific force",
-             "cab a_z increment over aircraft a_z increment (az_cab_fps2 + g over az_fps2 + g)"),
+             "cab a_z increment over aircraft a_z increment (az_cab_fps2 + g over az_fps2 + g)",
+             "cab / aircraft a_z (ft/s² per ft/s²)"),
     OmctTest("roll", "p_dps", "roll: p -> cab roll",
-             "cab roll angle over aircraft roll angle (phi_meas_deg over the integral of p_dps)"),
+             "cab roll angle over aircraft roll angle (phi_meas_deg over the integral of p_dps)",
+             "cab / aircraft roll angle φ (deg per deg)"),
     OmctTest("surge_pitch", "ax_fps2", "surge -> pitch (tilt coordination)",
-             "tilt specific force g sin(theta_meas) over aircraft a_x"),
+             "tilt specific force g sin(theta_meas) over aircraft a_x",
+             "tilt force / aircraft a_x (ft/s² per ft/s²)"),
     OmctTest("sway_roll", "ay_fps2", "sway -> roll (tilt coordination)",
-             "tilt specific force -g sin(phi_meas) cos(theta_meas) over aircraft a_y (body y, right positive)"),
+             "tilt specific force -g sin(phi_meas) cos(theta_meas) over aircraft a_y (body y, right positive)",
+             "tilt force / aircraft a_y (ft/s² per ft/s²)"),
 )
 TEST_NAMES = tuple(t.name for t in TESTS)
 
@@ -218,8 +223,10 @@ def bode_plot(rows: list[dict], file, title: str = "") -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
     names = list(dict.fromkeys(r["test"] for r in rows))
-    titles = {t.name: t.title for t in TESTS}
+    tests = {t.name: t for t in TESTS}
     fig, axes = plt.subplots(2, len(names), figsize=(3.6 * len(names), 6), squeeze=False, sharex=True,
                              constrained_layout=True)
     for j, name in enumerate(names):
@@ -229,7 +236,12 @@ def bode_plot(rows: list[dict], file, title: str = "") -> None:
         ax_g, ax_p = axes[0, j], axes[1, j]
         ax_g.loglog(w, g, "o-", lw=1.2)
         ax_p.semilogx(w, [r["phase_deg"] for r in sel], "o-", lw=1.2)
-        ax_g.set_title(titles[name], fontsize=9)
+        ax_g.set_title(tests[name].title, fontsize=9)
+        ax_g.set_ylabel(f"gain: {tests[name].gain_label}", fontsize=8)
+        # labels at 1, 2, 5 x 10^k only, as plain numbers: within a decade matplotlib labels every minor tick
+        ax_g.yaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+        ax_g.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+        ax_g.yaxis.set_minor_formatter(NullFormatter())
         ax_p.set_ylim(-180, 180)
         ax_p.set_yticks(range(-180, 181, 90))
         ax_p.set_xlabel("frequency (rad/s)")
@@ -237,7 +249,6 @@ def bode_plot(rows: list[dict], file, title: str = "") -> None:
             ax.grid(True, which="both", alpha=0.3)
         if all(np.isnan(g)):
             ax_g.text(0.5, 0.5, "no response", transform=ax_g.transAxes, ha="center")
-    axes[0, 0].set_ylabel("gain")
     axes[1, 0].set_ylabel("phase (deg)")
     fig.suptitle((title + "\n" if title else "") + "no ICAO reference band drawn (boundary values not available)",
                  fontsize=9)

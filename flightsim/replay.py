@@ -49,13 +49,14 @@ class RunSummary:
     max_abs_theta_cmd_deg: float
     frames_pitch_clamped: int
     frames_fault: int
-    az_correlation: float  # aircraft a_z + g against cab a_z + g
-    az_gain: float  # least-squares cab/aircraft incremental a_z ratio
+    corr_az: float  # aircraft a_z + g against cab a_z + g (flightsim.metrics' corr_az)
+    gain_az_scaled: float  # Sc1 x least-squares cab/aircraft incremental a_z ratio (metrics' gain_az_scaled)
     frames_held: int = 0  # frames whose input was non-finite or implausible and held
     frames_at_limit: int = 0  # frames with any axis at a command clamp or the cab at a travel stop
 
     @classmethod
-    def from_sums(cls, name: str, m: np.ndarray, frames_held: int = 0, frames_at_limit: int = 0) -> "RunSummary":
+    def from_sums(cls, name: str, m: np.ndarray, sc1: float, frames_held: int = 0,
+                  frames_at_limit: int = 0) -> "RunSummary":
         d = dict(zip(METRIC_NAMES, m))
         n = max(d["n"], 1.0)
         with np.errstate(over="ignore", invalid="ignore"):  # sums over an absurd (held) input overflow: nan
@@ -64,7 +65,7 @@ class RunSummary:
             syy = d["sum_yy"] / n - my * my
             sxy = d["sum_xy"] / n - mx * my
             corr = sxy / np.sqrt(sxx * syy) if sxx > 0 and syy > 0 else float("nan")
-            gain = sxy / sxx if sxx > 0 else float("nan")
+            gain = sc1 * sxy / sxx if sxx > 0 else float("nan")
         return cls(name, float(np.sqrt(d["sum_theta_cmd_sq"] / n)), float(d["max_abs_theta_cmd_deg"]),
                    int(d["frames_pitch_clamped"]), int(d["frames_fault"]), float(corr), float(gain), int(frames_held),
                    int(frames_at_limit))
@@ -124,7 +125,13 @@ class Replay:
         self.metrics = np.zeros((n, N_METRICS))
         self.held = np.zeros(n, dtype=np.int64)
         self.at_limit = np.zeros(n, dtype=np.int64)
-        self._at_limit = LimitCounter(Limits.from_configs(self.configs), n, OUTPUT_NAMES, FEEDBACK_OUT)
+        # open loop: the logged feedback's angles tell the travel stops, the logged truth (if any) the cab
+        self._at_limit = LimitCounter(Limits.from_configs(self.configs), n, OUTPUT_NAMES,
+                                      FEEDBACK_COLUMNS if self.open_loop else FEEDBACK_OUT)
+        self.logged_cab = self.open_loop and TRUTH_COLUMNS[0] in names
+        self.cab_source = ("cab a_z" if not self.open_loop else
+                           "logged cab a_z (the logged run's, not this configuration's)" if self.logged_cab
+                           else "commanded a_zHF (open loop: no cab)")
         self.groups = []  # (rows, PP, S, PS, Y) per plant layout
         if not self.open_loop:
             by_model: dict[str, list[int]] = {}
@@ -158,6 +165,7 @@ class Replay:
             run_open_loop_chunk(self.P, self.S, _inputs_matrix(chunk, True), out, self.k0)
             fb = None
             self._open_sums_add(chunk, out)
+            logged_fb = np.stack([chunk[c] for c in FEEDBACK_COLUMNS], axis=-1)
         else:
             fb = np.zeros((n, t, len(FEEDBACK_OUT)))
             u = _inputs_matrix(chunk, False)
@@ -169,7 +177,7 @@ class Replay:
                 out[idx], fb[idx], self.metrics[idx] = o, f, m
         self.k0 += t
         self.held += out[:, :, O_INPUT_HELD].sum(axis=1).astype(np.int64)
-        self.at_limit += self._at_limit(out, fb)        # open loop (fb None): no cab of its own, no stops
+        self.at_limit += self._at_limit(out, fb if fb is not None else np.broadcast_to(logged_fb, (n,) + logged_fb.shape))
         results = []
         for i in range(n):
             cols = {name: chunk[name] for name in INPUT_COLUMNS}
@@ -183,10 +191,12 @@ class Replay:
         return results
 
     def _open_sums_add(self, chunk: FrameTable, out: np.ndarray) -> None:
-        """Open loop, no cab: the commanded a_zHF stands in for the cab a_z (chunk sums added up)."""
+        """Open loop: the logged cab a_z (``cab_source``), else the commanded a_zHF, against the aircraft's
+        (chunk sums added up)."""
         x = chunk["az_fps2"] + G_FPS2
         for i in range(len(self.configs)):
-            th, y = out[i, :, O_THETA_CMD_DEG], out[i, :, O_AZHF_FPS2]
+            th = out[i, :, O_THETA_CMD_DEG]
+            y = chunk[TRUTH_COLUMNS[0]] + G_FPS2 if self.logged_cab else out[i, :, O_AZHF_FPS2]
             m = self._open_sums[i]
             m[:6] += (len(x), x.sum(), y.sum(), (x * x).sum(), (y * y).sum(), (x * y).sum())
             m[6] = max(m[6], np.abs(th).max())
@@ -195,7 +205,8 @@ class Replay:
 
     def summaries(self) -> list[RunSummary]:
         sums = self._open_sums if self.open_loop else self.metrics
-        return [RunSummary.from_sums(c.name, sums[i], self.held[i], self.at_limit[i]) for i, c in enumerate(self.configs)]
+        return [RunSummary.from_sums(c.name, sums[i], c.heave.sc1, self.held[i], self.at_limit[i])
+                for i, c in enumerate(self.configs)]
 
 
 def replay(history: FrameTable, configs: list[CueingConfig], plant: str | None = None,

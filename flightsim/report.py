@@ -1,16 +1,17 @@
 """report.html of a sweep: one self-contained page (plots embedded as data: URIs, no script, no network).
 
-Every sweep's page has the ranking of its cases by the objective metric
-``RANK_METRIC`` and, for a grid, a heat map of each metric over the first two
-grid axes (mean over any further axes) per source and configuration, or a line
-per metric over a one-axis grid. The thesis sweep's page adds the pilot's
-ratings beside the metrics (Tables 5.7 and 5.9, ``flightsim/data/thesis_ratings.toml``
-and the presets' overall ratings), each preset's two time-history plots (thesis
-Figs. 5.4 and 5.6), the Spearman rank correlation of each metric with the
-overall rating (scipy.stats.spearmanr, with its p-value), the presets where the
-two rankings disagree most, and the check of the thesis's conclusions of
-Section 5.5.1 (AF1 matches aircraft/simulator better than CW, CW matches
-commanded/measured better).
+Every sweep's page has the ranking of its cases by the spec's ``rank`` metric under its
+``constraints`` (default ``perceived_err_rms`` subject to ``limit_time_frac<=0.01``: a case that
+breaks a constraint ranks after every case that meets them, :func:`ranked`) and, for a grid, a
+heat map of each metric over the first two grid axes (mean over any further axes) per source and
+configuration, or a line per metric over a one-axis grid. A sweep with the pilot's ratings (the
+built-in ``thesis`` and ``validation`` sweeps) adds the ratings beside the metrics (Tables 5.7
+and 5.9, ``flightsim/data/thesis_ratings.toml`` and the presets' overall ratings), the
+validation tables of ``validation.csv`` (``flightsim.sweep.validation``: per condition, attribute
+and metric, Spearman rho with its bootstrap 90 % interval), each preset's two time-history plots
+(thesis Figs. 5.4 and 5.6, of the first flight of its condition), the presets where the ranking
+and the pilot disagree most, and the check of the thesis's conclusions of Section 5.5.1 (AF1
+matches aircraft/simulator better than CW, CW matches commanded/measured better).
 
 matplotlib and scipy are imported inside the functions that use them.
 """
@@ -27,17 +28,13 @@ from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 
-RANK_METRIC = "perceived_err_rms"
-"""The objective ranking: perceived-motion error, lower is better (the pilot's overall impression's analogue)."""
 RATING_ATTRIBUTES = ("smoothness", "sense", "amplitude", "phase_lag", "discomfort", "disorientation")
 RATING_COLUMNS = ("pilot_overall",) + tuple(f"pilot_{a}" for a in RATING_ATTRIBUTES)
 REGION_ORDER = {"low": 1.0, "medium": 2.0, "high": 3.0}  # the Sinacori/Schroeder fidelity regions, worst to best
-# for each metric, the direction that is better (+1 higher, -1 lower, 0 closer to the target in TARGET)
-BETTER = {"corr_az": 1, "gain_az": 0, "lag_az_ms": -1, "corr_cmd_meas": 1, "meas_over_cmd": 0, "gain_1rad": 0,
-          "phase_1rad_deg": 0, "fidelity": 1, "perceived_err_rms": -1, "false_cue_frac": -1, "limit_time_frac": -1,
-          "max_pitch_deg": -1, "end_pitch_deg": 0, "jerk_rms": -1}
-TARGET = {"gain_az": 1.0, "meas_over_cmd": 1.0, "gain_1rad": 1.0, "phase_1rad_deg": 0.0, "end_pitch_deg": 0.0}
-HEAT_COLS = 4
+HEAT_COLS = 3
+HEAT_TICKS = 6
+"""Tick labels per heat-map axis (at most; evenly spaced over its grid values)."""
+HEAT_FONT = {"tick": 10, "label": 11, "title": 12, "suptitle": 13}  # points, at the page's 96 dpi
 
 
 @lru_cache(maxsize=1)
@@ -79,11 +76,48 @@ def number(v: str) -> float:
 
 
 def badness(metric: str, v: float) -> float:
-    """A number that grows as the metric gets worse (for ranking)."""
-    d = BETTER.get(metric, -1)
-    if d == 0:
-        return abs(v - TARGET.get(metric, 0.0))
-    return -v if d > 0 else v
+    """A number that grows as the metric gets worse: ``flightsim.tune.score``'s minimisation form (errors
+    as they are, correlations negated, lags and phases by magnitude, gains as |ln g|), the fidelity region
+    negated (high is best); nan stays nan."""
+    if math.isnan(v):
+        return math.nan
+    if metric == "fidelity":
+        return -v
+    from flightsim.tune import score
+
+    return float(score(metric, v))
+
+
+def ranked(rows: list[dict[str, str]], metric: str, constraints=()) -> list[tuple[dict[str, str], bool]]:
+    """``rows`` best first by ``metric`` under ``constraints`` (``flightsim.tune`` syntax, e.g.
+    ``limit_time_frac<=0.01``), each with whether it meets them: every case that meets them ranks
+    ahead of every case that does not (those by their total violation, then by the metric)."""
+    import numpy as np
+
+    from flightsim.tune import parse_constraint
+
+    cons = [parse_constraint(c) for c in constraints]
+
+    def key(r):
+        viol = sum(float(c.violation(np.float64(number(r.get(c.metric, ""))))) for c in cons)
+        b = badness(metric, number(r.get(metric, "")))
+        return (viol > 0.0, viol, math.inf if math.isnan(b) else b)
+
+    keyed = sorted(((key(r), r) for r in rows), key=lambda kr: kr[0])
+    return [(r, not k[0]) for k, r in keyed]
+
+
+def constraint_note(constraints) -> str:
+    """The sentence that says what the ranking's constraints are and where they come from."""
+    from flightsim.sweep.spec import RANK_CONSTRAINTS
+
+    if not constraints:
+        return "No constraint (the spec's <code>constraints = []</code>)."
+    said = ", ".join(f"<code>{html.escape(c)}</code>" for c in constraints)
+    origin = ("the default: a case at a clamp or stop beyond 1 % of its frames never ranks ahead of one within "
+              "it; a spec's <code>constraints</code> replaces it" if tuple(constraints) == RANK_CONSTRAINTS
+              else "the spec's <code>constraints</code>")
+    return f"Subject to {said} ({origin}); a case that breaks a constraint ranks after every case that meets them."
 
 
 def _fmt(v: str) -> str:
@@ -95,9 +129,23 @@ def _fmt(v: str) -> str:
     return f"{x:.4g}"
 
 
-def _png(fig) -> str:
+def heat_ticks(n: int, most: int = HEAT_TICKS) -> list[int]:
+    """Indices of at most ``most`` evenly spaced ticks over ``n`` grid values, both ends included."""
+    import numpy as np
+
+    return sorted({int(round(v)) for v in np.linspace(0, n - 1, min(n, most))})
+
+
+def tick_label(v) -> str:
+    """A grid value as a tick label: numbers to 3 significant figures, other values as written."""
+    if isinstance(v, float):
+        return f"{v:.3g}"
+    return str(v)
+
+
+def _png(fig, dpi: int = 72) -> str:
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=72)
+    fig.savefig(buf, format="png", dpi=dpi)
     return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
 
 
@@ -128,15 +176,16 @@ def _ranks(values: list[float]) -> list[float]:
     return list(rankdata(values, method="average"))
 
 
-def disagreements(rows: list[dict[str, str]], n: int = 3) -> list[tuple[dict[str, str], float, float]]:
-    """Per condition, the presets whose objective rank (by RANK_METRIC) is furthest from the pilot's (ties averaged)."""
+def disagreements(rows: list[dict[str, str]], metric: str = "perceived_err_rms",
+                  n: int = 3) -> list[tuple[dict[str, str], float, float]]:
+    """Per condition, the presets whose objective rank (by ``metric``) is furthest from the pilot's (ties averaged)."""
     out = []
     for cond in sorted({r["condition"] for r in rows}):
         group = [r for r in rows if r["condition"] == cond and r.get("pilot_overall")
-                 and not math.isnan(number(r[RANK_METRIC]))]
+                 and not math.isnan(number(r[metric]))]
         if len(group) < 2:
             continue
-        obj = _ranks([badness(RANK_METRIC, number(r[RANK_METRIC])) for r in group])
+        obj = _ranks([badness(metric, number(r[metric])) for r in group])
         pil = _ranks([float(r["pilot_overall"]) for r in group])
         scored = sorted(zip(group, obj, pil), key=lambda x: -abs(x[1] - x[2]))
         out += [s for s in scored[:n] if abs(s[1] - s[2]) >= 1.0]
@@ -247,46 +296,112 @@ def time_history_pngs(t, series: dict, titles: list[str]) -> list[str]:
     return pngs
 
 
-def _thesis_sections(rows: list[dict[str, str]], metrics: list[str], plots: dict) -> list[str]:
+def _mean_rows(rows: list[dict[str, str]], metrics: list[str]) -> list[dict[str, str]]:
+    """One row per (condition, preset): each metric's mean over the sources of that condition (a thesis sweep
+    on several flights per condition), the rest of the first row; ``n_sources`` the flights averaged."""
+    import numpy as np
+
+    groups: dict[tuple[str, str], list[dict[str, str]]] = {}
+    for r in rows:
+        groups.setdefault((r["condition"], r["preset"]), []).append(r)
+    out = []
+    for g in groups.values():
+        m = dict(g[0])
+        m["n_sources"] = str(len(g))
+        if len(g) > 1:
+            for k in metrics:
+                vals = [number(r[k]) for r in g]
+                if k == "fidelity":  # the worst region of its flights
+                    m[k] = min((r[k] for r in g), key=lambda v: REGION_ORDER.get(v, 0.0))
+                else:
+                    m[k] = repr(float(np.mean(vals)))
+        out.append(m)
+    return out
+
+
+def _validation_section(ok: list[dict[str, str]], metrics: list[str]) -> str:
+    """validation.csv as tables: per condition, each metric's rho [90 % interval] for each attribute."""
+    from flightsim.sweep.validation import ATTRIBUTES, BOOT_SEED, N_BOOT, ONE_APART, validate
+
+    vrows = validate(ok, metrics)
+    parts = ["<h2 id=\"validation\">Validation against the pilot's ratings (validation.csv)</h2>"
+             "<p>Spearman rho of each metric with each of the pilot's attributes (Tables 5.7 and 5.9), per flight "
+             "condition, over the rated presets flown at their own condition, each preset once (its metric "
+             "averaged over the condition's flights); in brackets the bootstrap 90 % interval (percentile, "
+             f"{N_BOOT} resamples of the configurations, seed {BOOT_SEED}). <b>rho &gt; 0 means the metric "
+             "agrees with the pilot</b>: for every attribute but amplitude the metric's badness against the "
+             "rating (1 = best), so a positive rho is &ldquo;worse by the metric, worse by the pilot&rdquo;; "
+             "amplitude is rated from 1 &ldquo;no motion experienced&rdquo; to 5 &ldquo;at least twice that "
+             "expected&rdquo;, so there the metric's value enters and a positive rho is &ldquo;larger metric, "
+             "more motion felt&rdquo;. One pilot, ratings 1 to 3 with many ties, n = 10 and 12: |rho| of about "
+             "0.6 is needed for p &lt; 0.05, and an interval that spans 0 is no evidence either way. "
+             "<code>cue_defect_score</code> is the composite fixed a priori (docs/metrics.md); blank: "
+             "undefined (every preset rated the same, or the metric constant).</p>"]
+    for cond in sorted({v["condition"] for v in vrows}):
+        sel = [v for v in vrows if v["condition"] == cond]
+        attrs = [a for a in ATTRIBUTES if any(v["attribute"] == a for v in sel)]
+        cell = {(v["metric"], v["attribute"]): v for v in sel}
+        n = max(v["n"] for v in sel)
+        body = []
+        for m in dict.fromkeys(v["metric"] for v in sel):
+            row = [f"<code>{html.escape(m)}</code>"]
+            for a in attrs:
+                v = cell[(m, a)]
+                if math.isnan(v["rho"]):
+                    row.append("")
+                    continue
+                strong = not math.isnan(v["ci_lo"]) and (v["ci_lo"] > 0.0 or v["ci_hi"] < 0.0)
+                text = f"{v['rho']:+.2f} [{v['ci_lo']:+.2f}, {v['ci_hi']:+.2f}]"
+                if v["note"] == ONE_APART:
+                    row.append(f"({text})")
+                else:
+                    row.append(f"<b>{text}</b>" if strong else text)
+            body.append(row)
+        notes = sorted({f"{v['attribute']}: {v['note']}" for v in sel if v["note"] and math.isnan(v["rho"])
+                        and v["metric"] == sel[0]["metric"]})
+        parts.append(f"<h3>Condition {html.escape(cond)} (n = {n} configurations, flights per configuration "
+                     f"{html.escape(sel[0]['n_sources'])})</h3>" + _table(["metric"] + attrs, body, "wide")
+                     + (f"<p>{html.escape('; '.join(notes))}.</p>" if notes else "")
+                     + "<p>Bold: the interval excludes 0. In parentheses: the metric or the rating sets one "
+                       "configuration apart from all the others, so rho takes a few values and its interval "
+                       "is not informative.</p>")
+    return "".join(parts)
+
+
+def _thesis_sections(rows: list[dict[str, str]], metrics: list[str], plots: dict, spec) -> list[str]:
     parts = []
     ok = [r for r in rows if r["status"] == "ok"]
-    # ranking with the ratings beside
-    ordered = sorted(ok, key=lambda r: (r["condition"], badness(RANK_METRIC, number(r[RANK_METRIC]))))
-    header = ["rank", "preset", "condition", "algorithm"] + list(RATING_COLUMNS) + metrics
-    body, rank, cond = [], 0, None
-    for r in ordered:
-        rank = 1 if r["condition"] != cond else rank + 1
-        cond = r["condition"]
-        body.append([str(rank), html.escape(r["preset"]), html.escape(r["condition"]), html.escape(r["algorithm"])]
-                    + [html.escape(r.get(c, "")) for c in RATING_COLUMNS] + [_fmt(r[m]) for m in metrics])
+    means = _mean_rows(ok, metrics)
+    rank = spec.rank
+    # ranking with the ratings beside, within each condition
+    header = ["rank", "preset", "condition", "algorithm", "meets"] + list(RATING_COLUMNS) + metrics
+    body = []
+    for cond in sorted({r["condition"] for r in means}):
+        for i, (r, meets) in enumerate(ranked([r for r in means if r["condition"] == cond], rank, spec.constraints)):
+            body.append([str(i + 1), html.escape(r["preset"]), html.escape(r["condition"]), html.escape(r["algorithm"]),
+                         "yes" if meets else "<b>no</b>"]
+                        + [html.escape(r.get(c, "")) for c in RATING_COLUMNS] + [_fmt(r[m]) for m in metrics])
+    several = any(r["n_sources"] != "1" for r in means)
     parts.append(f"<h2>Ranking and the pilot's ratings</h2><p>Within each flight condition, presets ranked by "
-                 f"<code>{RANK_METRIC}</code> (lower is better). Pilot ratings: 1 = best (Tables 5.7 and 5.9; "
-                 "<code>pilot_overall</code> is the overall rating).</p>" + _table(header, body, "wide"))
-    # rank correlation
-    rho, p, n = spearman(ok, RANK_METRIC)
-    corr_rows = []
-    for m in metrics:
-        r_, p_, n_ = spearman(ok, m)
-        corr_rows.append([f"<code>{m}</code>", f"{r_:+.3f}" if not math.isnan(r_) else "n/a",
-                          f"{p_:.3g}" if not math.isnan(p_) else "n/a", str(n_)])
+                 f"<code>{html.escape(rank)}</code> (smaller is better; correlations larger, gains nearer 1). "
+                 f"{constraint_note(spec.constraints)} Pilot ratings: 1 = best (Tables 5.7 and 5.9; "
+                 "<code>pilot_overall</code> is the overall rating; amplitude: 1 = no motion experienced)."
+                 + (" Metrics are the means over each condition's flights." if several else "") + "</p>"
+                 + _table(header, body, "wide"))
     per_cond = []
-    for c in sorted({r["condition"] for r in ok}):
-        rc, pc, nc = spearman([r for r in ok if r["condition"] == c], RANK_METRIC)
+    for c in sorted({r["condition"] for r in means}):
+        rc, pc, nc = spearman([r for r in means if r["condition"] == c], rank)
         per_cond.append(f"condition {html.escape(c)}: rho = {rc:+.3f}, p = {pc:.3g} (n = {nc})")
-    verdict = ("agrees significantly (p < 0.05)" if p < 0.05 and rho > 0 else
-               "does not agree significantly (p &ge; 0.05)" if not math.isnan(p) else "cannot be compared")
     parts.append(
         "<h2>Objective ranking against the pilot</h2>"
-        f"<p id=\"spearman\">Spearman rank correlation of the objective ranking (<code>{RANK_METRIC}</code>, "
-        f"worse = larger) with the overall pilot rating (worse = larger), all {n} rated presets: "
-        f"<b>rho = {rho:+.3f}, p = {p:.3g}</b>; {'; '.join(per_cond)}. The objective ranking {verdict} "
-        "with the pilot's. A positive rho means the two agree. The ratings take only the values 1 to 3 with "
-        "many ties (Spearman averages tied ranks), come from one pilot, and were given in flight, while the "
-        "metrics here come from replaying one history per condition: a weak correlation is expected and does "
-        "not by itself disqualify either.</p>"
-        "<p>Every metric's correlation with the overall rating (each oriented so that larger is worse; gains "
-        "and phases as the distance from 1 and 0):</p>" + _table(["metric", "rho", "p", "n"], corr_rows))
-    dis = disagreements(ok)
+        f"<p id=\"spearman\">Spearman rank correlation of <code>{html.escape(rank)}</code> (worse = larger) "
+        f"with the overall pilot rating (worse = larger): {'; '.join(per_cond)}. A positive rho means the two "
+        "agree. The ratings come from one pilot who flew the task himself, in flight; the metrics here come from "
+        "the scripted pilot's flights: a weak correlation is expected and does not by itself disqualify "
+        "either.</p>")
+    parts.append(_validation_section(ok, metrics))
+    ok = means
+    dis = disagreements(ok, rank)
     if dis:
         items = []
         for r, ro, rp in dis:
@@ -295,7 +410,7 @@ def _thesis_sections(rows: list[dict[str, str]], metrics: list[str], plots: dict
                 f"<li><b>{html.escape(r['preset'])}</b> ({html.escape(r['algorithm'])}, condition "
                 f"{html.escape(r['condition'])}): pilot overall {html.escape(r['pilot_overall'])} (rank {rp:g}), "
                 f"objective rank {ro:g}: the metrics place it {ahead} than the pilot did. Its "
-                f"{RANK_METRIC} = {_fmt(r[RANK_METRIC])}, corr_az = {_fmt(r['corr_az'])}, lag_az_ms = "
+                f"{rank} = {_fmt(r[rank])}, corr_az = {_fmt(r['corr_az'])}, lag_az_ms = "
                 f"{_fmt(r['lag_az_ms'])}, limit_time_frac = {_fmt(r['limit_time_frac'])}, jerk_rms = "
                 f"{_fmt(r['jerk_rms'])}; the pilot's phase-lag rating {html.escape(r.get('pilot_phase_lag', ''))}, "
                 f"amplitude {html.escape(r.get('pilot_amplitude', ''))}.</li>")
@@ -340,7 +455,7 @@ def _grid_sections(spec, rows: list[dict[str, str]], metrics: list[str]) -> list
         sel = [r for r in rows if (r["source"], r[config_col]) == key]
         ncol = min(HEAT_COLS, len(metrics))
         nrow = math.ceil(len(metrics) / ncol)
-        fig, axs = plt.subplots(nrow, ncol, figsize=(3.4 * ncol, 2.8 * nrow), constrained_layout=True, squeeze=False)
+        fig, axs = plt.subplots(nrow, ncol, figsize=(4.6 * ncol, 3.9 * nrow), constrained_layout=True, squeeze=False)
         a0 = axes[0]
         x_of = {a0.label(i): i for i in range(len(a0.values))}
         if len(axes) >= 2:
@@ -352,7 +467,7 @@ def _grid_sections(spec, rows: list[dict[str, str]], metrics: list[str]) -> list
                 for r in sel:
                     v[x_of[r[a0.name]]] = number(r[m])
                 ax.plot(a0.values, v, marker=".", lw=0.8) if isinstance(a0.values[0], float) else ax.plot(v, marker=".")
-                ax.set_xlabel(a0.name, fontsize=7)
+                ax.set_xlabel(a0.name, fontsize=HEAT_FONT["label"])
             else:
                 acc = np.zeros((len(a1.values), len(a0.values)))
                 cnt = np.zeros_like(acc)
@@ -364,20 +479,21 @@ def _grid_sections(spec, rows: list[dict[str, str]], metrics: list[str]) -> list
                 with np.errstate(invalid="ignore"):
                     grid = acc / cnt
                 img = ax.imshow(grid, origin="lower", aspect="auto", interpolation="nearest", cmap="viridis")
-                fig.colorbar(img, ax=ax, shrink=0.85).ax.tick_params(labelsize=6)
-                for axis, a, setter in ((ax.xaxis, a0, ax.set_xticks), (ax.yaxis, a1, ax.set_yticks)):
-                    ticks = sorted({0, len(a.values) // 2, len(a.values) - 1})
-                    setter(ticks, [a.label(i)[:6] for i in ticks], fontsize=6)
-                ax.set_xlabel(a0.name, fontsize=7)
-                ax.set_ylabel(a1.name, fontsize=7)
-            ax.set_title(m, fontsize=8)
-            ax.tick_params(labelsize=6)
+                fig.colorbar(img, ax=ax, shrink=0.9).ax.tick_params(labelsize=HEAT_FONT["tick"])
+                for a, setter in ((a0, ax.set_xticks), (a1, ax.set_yticks)):
+                    ticks = heat_ticks(len(a.values))
+                    setter(ticks, [tick_label(a.values[i]) for i in ticks], fontsize=HEAT_FONT["tick"])
+                ax.tick_params(axis="x", labelrotation=30)
+                ax.set_xlabel(a0.name, fontsize=HEAT_FONT["label"])
+                ax.set_ylabel(a1.name, fontsize=HEAT_FONT["label"])
+            ax.set_title(m, fontsize=HEAT_FONT["title"])
+            ax.tick_params(labelsize=HEAT_FONT["tick"])
         for ax in list(axs.flat)[len(metrics):]:
             ax.set_visible(False)
         note = " (mean over the further grid axes)" if len(axes) > 2 else ""
-        fig.suptitle(f"{key[0]}, {key[1]}{note}", fontsize=9)
+        fig.suptitle(f"{key[0]}, {key[1]}{note}", fontsize=HEAT_FONT["suptitle"])
         parts.append(f'<figure><img alt="metrics over the grid, {html.escape(key[0])} {html.escape(key[1])}" '
-                     f'src="{_png(fig)}"><figcaption>{html.escape(key[0])}, {html.escape(key[1])}{note}'
+                     f'src="{_png(fig, 96)}"><figcaption>{html.escape(key[0])}, {html.escape(key[1])}{note}'
                      "</figcaption></figure>")
         plt.close(fig)
     return parts
@@ -385,14 +501,17 @@ def _grid_sections(spec, rows: list[dict[str, str]], metrics: list[str]) -> list
 
 def _ranking_section(spec, rows: list[dict[str, str]], metrics: list[str], top: int = 25) -> str:
     config_col = "preset" if spec.thesis else "config"
-    ok = [r for r in rows if r["status"] == "ok" and RANK_METRIC in r]
-    ok.sort(key=lambda r: badness(RANK_METRIC, number(r[RANK_METRIC])))
-    header = ["rank", "source", config_col] + [a.name for a in spec.axes] + metrics
-    body = [[str(i + 1), html.escape(r["source"]), html.escape(r[config_col])]
+    ok = [r for r in rows if r["status"] == "ok" and spec.rank in r]
+    order = ranked(ok, spec.rank, spec.constraints)
+    header = ["rank", "source", config_col, "meets"] + [a.name for a in spec.axes] + metrics
+    body = [[str(i + 1), html.escape(r["source"]), html.escape(r[config_col]), "yes" if meets else "<b>no</b>"]
             + [html.escape(r[a.name]) for a in spec.axes] + [_fmt(r[m]) for m in metrics]
-            for i, r in enumerate(ok[:top])]
+            for i, (r, meets) in enumerate(order[:top])]
+    n_meet = sum(meets for _, meets in order)
     return (f"<h2>Ranking</h2><p>The best {min(top, len(ok))} of {len(ok)} finished cases by "
-            f"<code>{RANK_METRIC}</code> (lower is better).</p>" + _table(header, body, "wide"))
+            f"<code>{html.escape(spec.rank)}</code> (smaller is better; correlations larger, gains nearer 1). "
+            f"{constraint_note(spec.constraints)} {n_meet} of {len(ok)} cases meet them.</p>"
+            + _table(header, body, "wide"))
 
 
 # ------------------------------------------------------------------------------------------ page
@@ -425,7 +544,7 @@ def write_report(spec, out: Path, plots: dict, sources: dict) -> Path:
         parts.append("<h2>Failed cases</h2>" + _table(["case", "error"], [[html.escape(r["case"]), html.escape(r["error"])]
                                                                             for r in failed[:50]]))
     if spec.thesis:
-        parts += _thesis_sections(rows, metrics, plots)
+        parts += _thesis_sections(rows, metrics, plots, spec)
     else:
         parts.append(_ranking_section(spec, rows, metrics))
     parts += _grid_sections(spec, [r for r in rows if r["status"] == "ok"], metrics)

@@ -157,6 +157,18 @@ def excite_plant(plant_cfg, pitch_cmd_v: np.ndarray, dt_s: float) -> Excitation:
                       int(np.count_nonzero(on_stop)))
 
 
+def check_segments(n: int, dt_s: float, segment_s: float) -> int:
+    """Samples per Welch segment, if ``n`` samples at ``dt_s`` hold two segments of at least 16; else an error."""
+    nperseg = int(round(segment_s * (1.0 / dt_s)))
+    if nperseg < 16:
+        raise FlightsimError(f"--segment-s {segment_s:g}: only {nperseg} samples per segment at "
+                             f"{1.0 / dt_s:.4g} Hz; give a longer segment")
+    if n < 2 * nperseg:
+        raise FlightsimError(f"the record ({n * dt_s:.4g} s) is shorter than two {segment_s:g} s "
+                             f"segments: nothing to average; record longer or shorten --segment-s")
+    return nperseg
+
+
 def frequency_response(u: np.ndarray, y: np.ndarray, dt_s: float, segment_s: float) -> FrequencyResponse:
     """H1 = Gxy / Gxx (eq. 3.1) and the coherence by Welch averaging (Hann, 50 % overlap).
 
@@ -167,13 +179,7 @@ def frequency_response(u: np.ndarray, y: np.ndarray, dt_s: float, segment_s: flo
     import scipy.signal
 
     fs = 1.0 / dt_s
-    nperseg = int(round(segment_s * fs))
-    if nperseg < 16:
-        raise FlightsimError(f"--segment-s {segment_s:g}: only {nperseg} samples per segment at "
-                             f"{fs:.4g} Hz; give a longer segment")
-    if u.shape[0] < 2 * nperseg:
-        raise FlightsimError(f"the record ({u.shape[0] * dt_s:.4g} s) is shorter than two {segment_s:g} s "
-                             f"segments: nothing to average; record longer or shorten --segment-s")
+    nperseg = check_segments(u.shape[0], dt_s, segment_s)
     kw = dict(fs=fs, window="hann", nperseg=nperseg, noverlap=nperseg // 2, detrend="constant")
     f, gxx = scipy.signal.welch(u, **kw)
     _, gxy = scipy.signal.csd(u, y, **kw)

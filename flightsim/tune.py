@@ -9,7 +9,9 @@ batch of the core (``vectorized=True``: ``cueing.batch.run_closed_loop`` with
 one row per candidate). Parameters are searched on log10 scales (gains and
 time constants span decades). A candidate that breaks a constraint scores
 ``INFEASIBLE`` plus its violation, so any feasible candidate beats every
-infeasible one (a penalty ordering in the manner of Deb's rules).
+infeasible one (a penalty ordering in the manner of Deb's rules). Unless the caller
+constrains ``limit_time_frac`` itself, ``DEFAULT_CONSTRAINTS`` apply (at a limit at most
+1 % of frames), and the result's ``note`` says so.
 
 The algorithm is fixed (``heave.algorithm``) and the gain schedule switched
 off, as in the thesis's fixed-gain presets, so the tuned gains are the ones
@@ -39,12 +41,18 @@ when KI = 0) and Sc2 x tau_IL (CW), tau_OL for AF2; the ranges of issue 8's exam
 
 # How each metric is optimised: "min" as it is, "max" negated, "abs" its magnitude, "one" |ln x| (gains: 1 is ideal).
 SENSE = {
-    "corr_az": "max", "gain_az": "one", "lag_az_ms": "abs", "corr_cmd_meas": "max", "meas_over_cmd": "one",
+    "corr_az": "max", "gain_az_scaled": "one", "lag_az_ms": "abs", "corr_cmd_meas": "max", "meas_over_cmd": "one",
     "gain_1rad": "one", "phase_1rad_deg": "abs", "perceived_err_rms": "min", "false_cue_frac": "min",
     "limit_time_frac": "min", "max_pitch_deg": "min", "end_pitch_deg": "abs", "jerk_rms": "min",
     "gain_cmd_meas": "one", "lag_cmd_meas_ms": "abs", "coherence_1rad": "max", "perceived_exceed_frac": "min",
+    "az_cab_rms_mps2": "max", "fidelity_gain_scaled": "one", "rot_cue_exceed_frac": "min",
+    "tilt_false_cue_frac": "min", "jerk_exceed_frac": "min", "phase_defect": "min", "cue_defect_score": "min",
 }
 NUMERIC_METRICS = tuple(n for n in METRIC_NAMES if n in SENSE)  # every metric but the categorical fidelity
+
+DEFAULT_CONSTRAINTS = ("limit_time_frac<=0.01",)
+"""Constraints every search has unless it constrains the same metric itself: a configuration at a clamp or
+stop beyond 1 % of its frames is infeasible (``--constraint 'limit_time_frac<=1'`` lifts it)."""
 
 INFEASIBLE = 1.0e6
 _OPS = {"<=": operator.le, ">=": operator.ge, "<": operator.lt, ">": operator.gt}
@@ -174,6 +182,7 @@ class TuneResult:
     feasible: bool
     evaluations: int
     generations: int
+    note: str = ""  # the default constraints added, said in the output
 
 
 def tune(history, algorithm: str = "AF1", objective: str = "perceived_err_rms", constraints=(),
@@ -191,6 +200,10 @@ def tune(history, algorithm: str = "AF1", objective: str = "perceived_err_rms", 
         raise FlightsimError(f"--algorithm {algorithm!r}: choose from {', '.join(a.lower() for a in SEARCH)}")
     check_objective(objective)
     cons = [c if isinstance(c, Constraint) else parse_constraint(c) for c in constraints]
+    added = [d for d in map(parse_constraint, DEFAULT_CONSTRAINTS) if d.metric not in {c.metric for c in cons}]
+    cons += added
+    note = (f"default constraint {', '.join(map(str, added))}: a configuration at a clamp or stop beyond 1 % of "
+            "its frames is infeasible (--constraint 'limit_time_frac<=X' replaces it)") if added else ""
     space = tuple(params) if params else SEARCH[algo]
     # merge builds new tables: the preset's own (cached) tables are never written to
     mapping = merge(config_mapping(base), {
@@ -225,4 +238,4 @@ def tune(history, algorithm: str = "AF1", objective: str = "perceived_err_rms", 
     cfg = ev.config(best)
     return TuneResult(cfg, dict(zip(names, best.tolist())), objective, float(m[objective][0]),
                       {c.metric: float(m[c.metric][0]) for c in cons},
-                      all(c.violation(np.asarray(m[c.metric]))[0] == 0.0 for c in cons), count[0], int(res.nit))
+                      all(c.violation(np.asarray(m[c.metric]))[0] == 0.0 for c in cons), count[0], int(res.nit), note)

@@ -36,6 +36,11 @@ class Signal:
     def _eval(self, t: np.ndarray) -> np.ndarray:
         raise NotImplementedError
 
+    def top_frequency(self) -> tuple[str, float] | None:
+        """(parameter, Hz) of the highest frequency a periodic kind reaches (sine, chirp, sum of sines),
+        for the sampling check against the frame rate's Nyquist frequency; None for the others."""
+        return None
+
     def _fail(self, message: str):
         raise ManeuverError(type(self).__name__, message)
 
@@ -73,6 +78,9 @@ class Sine(Signal):
         tau = t - self.start_s
         y = self.offset + self.amplitude * np.sin(TWO_PI * self.freq_hz * tau + math.radians(self.phase_deg))
         return np.where(tau >= 0, y, 0.0)
+
+    def top_frequency(self):
+        return "freq_hz", float(self.freq_hz)
 
 
 @dataclass(frozen=True)
@@ -174,6 +182,9 @@ class Chirp(Signal):
         tau = t - self.start_s
         return np.where((tau >= 0) & (tau <= self.duration_s), self.amplitude * np.sin(self.phase(tau)), 0.0)
 
+    def top_frequency(self):
+        return "f1_hz", float(self.f1_hz)
+
 
 @dataclass(frozen=True)
 class SumOfSines(Signal):
@@ -209,6 +220,9 @@ class SumOfSines(Signal):
         for a, f, ph in zip(self.amplitudes, self.freqs_hz, self.phases_deg):
             y = y + a * np.sin(TWO_PI * f * tau + math.radians(ph))
         return np.where(tau >= 0, y, 0.0)
+
+    def top_frequency(self):
+        return "freqs_hz", max(self.freqs_hz)
 
 
 @dataclass(frozen=True)

@@ -5,9 +5,12 @@ written as their shortest round-trip text (orjson's Ryu formatter: the digits
 of Python's ``repr``), so a table round-trips bit-for-bit.  CSV holds columns
 only, not metadata.
 
-MCAP: JSON messages with a JSON Schema per channel (Foxglove plots them).
-One channel per message type, each message ``{column: value}`` including
-``t_s``, ``log_time = publish_time = round(t_s * 1e9)`` ns:
+MCAP: JSON messages with a JSON Schema per channel (Foxglove plots them), every
+field's unit and meaning in its schema (:data:`COLUMN_DOCS`), the header's
+profile :data:`PROFILE`. One channel per message type, each message
+``{column: value}`` including ``t_s``, ``log_time = publish_time = start_ns +
+round(t_s * 1e9)`` ns (``start_ns`` 0 unless the writer is given the start, as a
+flight's recording is):
 
 ===========================  =====================================================
 ``/aircraft/pilot_station``  ``t_s`` + :data:`INPUT_COLUMNS` present in the table
@@ -20,7 +23,8 @@ One channel per message type, each message ``{column: value}`` including
 These are the topics of a flight's recording (``flightsim fly``), so a
 recording reads as a history; files of earlier versions used ``/inputs``,
 ``/feedback``, ``/commands``, ``/truth``, ``/internals`` and still read.
-A writer may add further channels (``extra_topics``): readers ignore them.
+A writer may add further channels (``extra_topics``, a message every frame;
+``own_rate_topics``, messages at their own times): readers ignore them.
 Only channels that have columns besides ``t_s`` are written
 (``/aircraft/pilot_station`` always is, it carries ``t_s``).  ``FrameTable.metadata`` becomes MCAP metadata
 records; one more record, ``maneuvers.frame_table``, stores the column order so
@@ -79,7 +83,67 @@ LEGACY_TOPICS = {"/inputs": "/aircraft/pilot_station", "/feedback": "/plant/feed
                  "/truth": "/plant/truth", "/internals": "/cueing/internal"}
 """Topic names of files written before the flight recordings (read, never written)."""
 
-_UNITS = {"_s": "s", "_fps2": "ft/s^2", "_dps": "deg/s", "_psf": "lb/ft^2", "_deg": "deg", "_v": "V"}
+_UNITS = {"_s": "s", "_fps2": "ft/s^2", "_dps": "deg/s", "_psf": "lb/ft^2", "_deg": "deg", "_v": "V", "_ft": "ft",
+          "_fps": "ft/s", "_kt": "kt", "_lbs": "lb", "_g": "g"}
+"""A column's unit by its name's suffix, for a column :data:`COLUMN_DOCS` does not describe."""
+
+PROFILE = "flightsim"
+"""The MCAP header's profile: JSON messages on JSON Schema channels, one message per frame and channel
+(a topic written at its own rate excepted) carrying its ``t_s``, every field's unit and meaning in its
+schema's description, the column order in the ``maneuvers.frame_table`` metadata record."""
+
+COLUMN_DOCS = {   # a frame-table column: (unit, meaning); "1" is a pure number
+    "t_s": ("s", "the frame's own time, 0 at the first frame (log_time is the start time plus t_s)"),
+    "ax_fps2": ("ft/s^2", "specific force at the pilot station, body x (forward)"),
+    "ay_fps2": ("ft/s^2", "specific force at the pilot station, body y (right)"),
+    "az_fps2": ("ft/s^2", "specific force at the pilot station, body z (down): level flight -32.174"),
+    "p_dps": ("deg/s", "body roll rate, right wing down positive"),
+    "qbar_psf": ("lb/ft^2", "dynamic pressure (schedules KP for AF, Sc2 for CW)"),
+    "theta_meas_deg": ("deg", "measured cab pitch (potentiometer), nose up positive"),
+    "phi_meas_deg": ("deg", "measured cab roll (potentiometer), right down positive"),
+    "psi_meas_deg": ("deg", "measured cab yaw (potentiometer), nose right positive"),
+    "accel_meas_v": ("V", "raw cockpit z accelerometer, axis up, 0.5 V/g"),
+    "theta_cmd_deg": ("deg", "commanded cab pitch after the clamps (PITCHPOS), nose up positive"),
+    "phi_cmd_deg": ("deg", "commanded cab roll after the clamps (ROLLPOS)"),
+    "psi_cmd_deg": ("deg", "commanded cab yaw after the clamps (YAWPOS)"),
+    "pitch_cmd_v": ("V", "pitch servo-card command (AO61), -0.04 V/deg, within +-0.999 V"),
+    "roll_cmd_v": ("V", "roll servo-card command (AO62), -0.015 V/deg, within +-0.999 V"),
+    "yaw_cmd_v": ("V", "yaw servo-card command (AO63), +0.03 V/deg, within +-0.999 V"),
+    "az_cab_fps2": ("ft/s^2", "specific force the pilot feels in the cab, z down (the plant's truth)"),
+    "azhf_fps2": ("ft/s^2", "washed-out commanded cab acceleration a_zHF (AZPOUTHI), down positive"),
+    "amotz_fps2": ("ft/s^2", "AMOTZ: Sc2 a_z (CW) or Sc2 (KP e + KI int e) (AF)"),
+    "err_fps2": ("ft/s^2", "AF error e: reference minus filtered accelerometer"),
+    "kp": ("1", "KP, the AF proportional gain in force this frame (after the q-bar schedule)"),
+    "sc2": ("1", "Sc2 (AZSCALE), the acceleration scale in force this frame (after the q-bar schedule)"),
+    "azol_g": ("g", "AF reference a_zOL (AZPOUTHIOL), g/Sc1, down positive"),
+    "accel_filt_g": ("g", "filtered accelerometer less 1 g (ACC_FILT_SCALE), down positive"),
+    "theta_tilt_deg": ("deg", "pitch tilt-coordination angle (THETMOT; 0 unless tilt.enabled)"),
+    "phi_tilt_deg": ("deg", "roll tilt-coordination angle (PHIMOT; 0 unless tilt.enabled)"),
+    "input_held": ("1", "1 when an input was replaced by the last good one (safety envelope), else 0"),
+    "fault": ("1", "1 once the fade to neutral is latched (safety envelope), else 0"),
+}
+"""Every column the runners write, described in its MCAP schema (``"unit: U; meaning"``)."""
+
+TOPIC_DOCS = {
+    "/aircraft/pilot_station": "The cueing inputs: pilot-station specific force (body axes x forward, y right, "
+                               "z down), roll rate, dynamic pressure; one message per frame.",
+    "/plant/feedback": "The motion base's measured feedback the cueing core reads; one message per frame.",
+    "/cueing/command": "The cueing core's commands to the motion base; one message per frame.",
+    "/plant/truth": "What the motion base really does (the plant model's truth); one message per frame.",
+    "/cueing/internal": "The cueing core's named internals and the history's other columns; one message per frame.",
+}
+
+
+def describe(unit: str, meaning: str) -> str:
+    """A schema field's description."""
+    return f"unit: {unit}; {meaning}"
+
+
+def _doc_of(name: str) -> str:
+    if name in COLUMN_DOCS:
+        return describe(*COLUMN_DOCS[name])
+    unit = next((u for s, u in _UNITS.items() if name.endswith(s)), None)
+    return describe(unit, "a column of the history") if unit else "unit: not stated; a column of the history"
 _MCAP_MAGIC = b"\x89MCAP0\r\n"
 
 
@@ -499,15 +563,28 @@ class FrameWriter:
     :meth:`discard` (or any exception inside ``with``) removes it.  Errors are
     :class:`HistoryError` naming ``path``.  ``compiled``: an MCAP's messages
     are laid out by :mod:`maneuvers.io_compiled` (same bytes; imports numba).
+
+    MCAP only: ``extra_topics`` are further channels with a message every
+    frame; ``own_rate_topics`` channels with messages at their own times
+    (``write_rows``'s ``own_rate``: their ``t_s`` and rows); ``docs`` per
+    further topic ``(description, {field: description})``; ``start_ns``, the
+    log time (ns since the Unix epoch) of ``t_s = 0``: every message's
+    ``log_time = publish_time = start_ns + round(t_s * 1e9)``.
     """
 
     def __init__(self, path: str | os.PathLike, names: Iterable[str], metadata: Mapping[str, Mapping[str, str]] | None = None,
-                 extra_topics: Mapping[str, Iterable[str]] | None = None, compiled: bool = False):
+                 extra_topics: Mapping[str, Iterable[str]] | None = None, compiled: bool = False, *,
+                 own_rate_topics: Mapping[str, Iterable[str]] | None = None,
+                 docs: Mapping[str, tuple[str, Mapping[str, str]]] | None = None, start_ns: int = 0):
         self.path = Path(path)
         self.kind = _kind(self.path)
         self.names = tuple(names)
         self.extra = {topic: tuple(c for c in cols if c != "t_s") for topic, cols in (extra_topics or {}).items()}
-        for topic in self.extra:
+        self.own_rate = {topic: tuple(c for c in cols if c != "t_s") for topic, cols in (own_rate_topics or {}).items()}
+        self._own_last: dict[str, float | None] = dict.fromkeys(self.own_rate)
+        if not 0 <= start_ns < 2 ** 63 - 2 ** 62:
+            raise HistoryError(self.path, f"start time {start_ns} ns is not a time from 1970 to 2116")
+        for topic in (*self.extra, *self.own_rate):
             if self.kind != "mcap":
                 raise HistoryError(self.path, f"extra topic {topic}: only an MCAP file has topics")
             if topic in TOPICS or topic in LEGACY_TOPICS:
@@ -538,7 +615,8 @@ class FrameWriter:
             if self.kind == "csv":
                 self._file.write((",".join(self.names) + "\n").encode("utf-8"))
             else:
-                self._mcap = _McapChunks(self._file.file, self.names, metadata, self.extra, compiled)
+                self._mcap = _McapChunks(self._file.file, self.names, metadata, self.extra, compiled,
+                                         self.own_rate, dict(docs or {}), int(start_ns))
         except BaseException:
             self._file.discard()
             raise
@@ -561,9 +639,11 @@ class FrameWriter:
                             {topic: np.column_stack([extra[topic][n][a:b] for n in names]) if names
                              else np.empty((b - a, 0)) for topic, names in self.extra.items()})
 
-    def write_rows(self, matrix: np.ndarray, extra: Mapping[str, np.ndarray] | None = None) -> None:
+    def write_rows(self, matrix: np.ndarray, extra: Mapping[str, np.ndarray] | None = None,
+                   own_rate: Mapping[str, tuple[np.ndarray, np.ndarray]] | None = None) -> None:
         """Append frames as rows: ``matrix`` (frames, columns in ``names`` order) and, per extra
-        topic, its columns (frames, columns in the order given at construction)."""
+        topic, its columns (frames, columns in the order given at construction); per own-rate
+        topic, its messages in these frames' span: their ``t_s`` and rows (messages, columns)."""
         m = matrix.shape[0]
         if m == 0:
             return
@@ -582,12 +662,25 @@ class FrameWriter:
             if r is None or r.shape != (m, len(names)):
                 raise HistoryError(self.path, f"extra topic {topic}: {len(names)} columns of {m} frames expected, "
                                               f"got {'none' if r is None else ' x '.join(map(str, r.shape[::-1]))}")
+        sparse = []
+        for topic, names in self.own_rate.items():
+            ts, r = (own_rate or {}).get(topic, (np.empty(0), np.empty((0, len(names)))))
+            if r.shape != (len(ts), len(names)) or not (np.isfinite(ts).all() and np.isfinite(r).all()):
+                raise HistoryError(self.path, f"topic {topic}: {len(names)} finite columns expected, got "
+                                              f"{' x '.join(map(str, r.shape[::-1]))}")
+            if len(ts):
+                _check_increasing(self.path, ts, self._own_last[topic], 1)
+                if self._own_last[topic] is None and ts[0] < 0:
+                    raise HistoryError(self.path, f"topic {topic}: MCAP log times cannot be negative")
+                self._own_last[topic] = float(ts[-1])
+            sparse.append((ts, r))
         try:
             for a in range(0, m, ENCODE_FRAMES):
                 if self.kind == "csv":
                     self._file.write(_csv_body(matrix[a:a + ENCODE_FRAMES]))
-                else:
-                    self._mcap.write(matrix[a:a + ENCODE_FRAMES], self.n_frames + a, [r[a:a + ENCODE_FRAMES] for r in rows])
+                else:   # the own-rate messages go with the first of the frames' chunks
+                    self._mcap.write(matrix[a:a + ENCODE_FRAMES], self.n_frames + a, [r[a:a + ENCODE_FRAMES] for r in rows],
+                                     sparse if a == 0 else [(ts[:0], r[:0]) for ts, r in sparse])
         except OSError as exc:
             raise HistoryError(self.path, f"cannot write: {exc.strerror or exc}") from None
         self.n_frames += m
@@ -605,8 +698,11 @@ class FrameWriter:
         except OSError as exc:
             raise HistoryError(self.path, f"cannot write: {exc.strerror or exc}") from None
 
-    def commit(self, metadata: Mapping[str, Mapping[str, str]] | None = None) -> Path:
-        """Finish the file and move it into place; ``metadata`` (MCAP only): records known only at the end."""
+    def commit(self, metadata: Mapping[str, Mapping[str, str]] | None = None, to: str | os.PathLike | None = None) -> Path:
+        """Finish the file and move it into place (at ``to`` if given, else the path it was opened for);
+        ``metadata`` (MCAP only): records known only at the end."""
+        if to is not None:
+            self.path = self._file.path = Path(to)
         try:
             if self.kind == "mcap":
                 for name, record in (metadata or {}).items():
@@ -651,13 +747,13 @@ def _topic_of(name: str) -> str:
     return "/cueing/internal"
 
 
-def _schema(topic: str, names: list[str]) -> bytes:
-    props = {}
-    for n in names:
-        unit = next((u for s, u in _UNITS.items() if n.endswith(s)), None)
-        props[n] = {"type": "number", **({"description": f"unit: {unit}"} if unit else {})}
+def _schema(topic: str, names: list[str], doc: tuple[str, Mapping[str, str]] | None) -> bytes:
+    """A channel's JSON Schema: every field a number, its unit and meaning in its description."""
+    text, fields = doc or (TOPIC_DOCS.get(topic, "Further columns of the history."), {})
+    props = {n: {"type": "number", "description": fields.get(n) or _doc_of(n)} for n in names}
     return json.dumps({
         "title": f"flightsim{topic.replace('/', '.')}",
+        "description": text,
         "type": "object",
         "properties": props,
         "required": names,
@@ -678,8 +774,12 @@ class _McapChunks:
     :meth:`write` becomes one MCAP chunk (:class:`_McapFile`).
     """
 
-    def __init__(self, file, names: tuple[str, ...], metadata: dict, extra: dict[str, tuple[str, ...]], compiled: bool):
-        from mcap.well_known import MessageEncoding, SchemaEncoding
+    def __init__(self, file, names: tuple[str, ...], metadata: dict, extra: dict[str, tuple[str, ...]], compiled: bool,
+                 own_rate: dict[str, tuple[str, ...]], docs: dict, start_ns: int):
+        if compiled:
+            from maneuvers.io_compiled import CompiledMessages as messages_of
+        else:
+            messages_of = _Messages
 
         groups: dict[str, list[str]] = {topic: [] for topic in TOPICS}
         for name in names:
@@ -688,33 +788,48 @@ class _McapChunks:
         self.writer = _McapFile(file, library="flightsim maneuvers")
         for name, record in metadata.items():
             self.writer.add_metadata(name, record)
-        self.writer.add_metadata(TABLE_RECORD, {"columns": json.dumps(list(names)), "version": "1"})
+        self.writer.add_metadata(TABLE_RECORD, {"columns": json.dumps(list(names)), "version": "1",
+                                                "start_ns": str(start_ns)})
         self.it = names.index("t_s")
+        self.start_ns = start_ns
         # every channel's columns, as indexes into the table's columns followed by the extra topics'
         at = len(names)
         channels, order = [], []
         for topic, cols in [(t, c) for t, c in groups.items() if c or t == "/aircraft/pilot_station"] + list(extra.items()):
             chan = ["t_s", *cols]
-            sid = self.writer.register_schema(f"flightsim{topic.replace('/', '.')}", SchemaEncoding.JSONSchema,
-                                              _schema(topic, chan))
-            channels.append((self.writer.register_channel(topic, MessageEncoding.JSON, sid), chan))
+            channels.append((self._channel(topic, chan, docs.get(topic)), chan))
             if topic in groups:
                 order += [names.index(c) for c in chan]
             else:
                 order += [self.it, *range(at, at + len(cols))]
                 at += len(cols)
-        if compiled:
-            from maneuvers.io_compiled import CompiledMessages
-            self.messages: _Messages = CompiledMessages(channels)
-        else:
-            self.messages = _Messages(channels)
+        self.messages: _Messages = messages_of(channels)
         self.order = np.array(order, dtype=np.intp)
+        # a topic at its own rate: a channel with its own message layout and count
+        self.own_rate = [messages_of([(self._channel(topic, ["t_s", *cols], docs.get(topic)), ["t_s", *cols])])
+                         for topic, cols in own_rate.items()]
+        self.own_count = [0] * len(self.own_rate)
 
-    def write(self, matrix: np.ndarray, first_frame: int, extra: list[np.ndarray]) -> None:
-        """A chunk of frames: the table's rows, the extra topics' rows (in the order given at construction)."""
-        log_ns = np.rint(matrix[:, self.it] * 1e9).astype(np.int64)
+    def _channel(self, topic: str, chan: list[str], doc) -> int:
+        from mcap.well_known import MessageEncoding, SchemaEncoding
+
+        sid = self.writer.register_schema(f"flightsim{topic.replace('/', '.')}", SchemaEncoding.JSONSchema,
+                                          _schema(topic, chan, doc))
+        return self.writer.register_channel(topic, MessageEncoding.JSON, sid)
+
+    def _log_ns(self, t_s: np.ndarray) -> np.ndarray:
+        return np.rint(t_s * 1e9).astype(np.int64) + self.start_ns
+
+    def write(self, matrix: np.ndarray, first_frame: int, extra: list[np.ndarray],
+              own_rate: list[tuple[np.ndarray, np.ndarray]]) -> None:
+        """A chunk of frames: the table's rows, the extra topics' rows (in the order given at construction),
+        the own-rate topics' messages (their t_s and rows)."""
         values = np.concatenate([matrix, *extra], axis=1)[:, self.order]
-        self.writer.add_chunk(log_ns, first_frame, values, self.messages)
+        groups = [(self._log_ns(matrix[:, self.it]), first_frame, values, self.messages)]
+        for i, ((ts, rows), messages) in enumerate(zip(own_rate, self.own_rate)):
+            groups.append((self._log_ns(ts), self.own_count[i], np.column_stack([ts, rows]), messages))
+            self.own_count[i] += len(ts)
+        self.writer.add_chunk(groups)
 
     def finish(self) -> None:
         self.writer.finish()
@@ -824,7 +939,7 @@ class _McapFile:
         self.start_ns = self.end_ns = 0
         self.n_messages = 0
         stream.write(MCAP0_MAGIC)
-        Header(profile="", library=library).write(self.rb)
+        Header(profile=PROFILE, library=library).write(self.rb)
         self._flush()
 
     def _flush(self) -> None:
@@ -857,21 +972,32 @@ class _McapFile:
         self.counts[cid] = 0
         return cid
 
-    def add_chunk(self, log_ns: np.ndarray, first_seq: int, values: np.ndarray, messages: _Messages) -> None:
-        """One chunk: frame i's messages (``messages``: channels, layout of ``values``), with the
-        numbers of row i of ``values``, at log time ``log_ns[i]``."""
+    def add_chunk(self, groups: list[tuple[np.ndarray, int, np.ndarray, _Messages]]) -> None:
+        """One chunk: per group (log times, first sequence number, values, messages), frame i's
+        messages (``messages``: channels, layout of ``values``) with the numbers of row i of
+        ``values`` at log time ``log_ns[i]``; the groups' records one after the other."""
         import zlib
 
         import zstandard
         from mcap.records import Chunk, ChunkIndex
 
-        n_f, n_c = len(log_ns), messages.n
-        if n_f == 0:
-            return
         w = _MESSAGE_HEADER.itemsize
-        records, size = messages.records(log_ns, first_seq, values)
-        offsets = np.concatenate(([0], np.cumsum(size + w)[:-1])).reshape(n_f, n_c)
-        t0, t1 = int(log_ns.min()), int(log_ns.max())
+        parts, where, pos, n_messages = [], [], 0, 0
+        for log_ns, first_seq, values, messages in groups:
+            n_f, n_c = len(log_ns), messages.n
+            if n_f == 0:
+                continue
+            records, size = messages.records(log_ns, first_seq, values)
+            offsets = pos + np.concatenate(([0], np.cumsum(size + w)[:-1])).reshape(n_f, n_c)
+            pos += len(records)
+            parts.append(records)
+            where += [(cid, log_ns, offsets[:, j]) for j, cid in enumerate(messages.ids.tolist())]
+            n_messages += n_f * n_c
+        if not parts:
+            return
+        records = parts[0] if len(parts) == 1 else b"".join(parts)
+        t0 = min(int(ns.min()) for _, ns, _ in where)
+        t1 = max(int(ns.max()) for _, ns, _ in where)
         compressed = zstandard.ZstdCompressor(level=ZSTD_LEVEL).compress(records)
         chunk = Chunk(compression="zstd", data=compressed, message_start_time=t0, message_end_time=t1,
                       uncompressed_crc=zlib.crc32(records), uncompressed_size=len(records))
@@ -881,16 +1007,16 @@ class _McapFile:
         self._flush()
         index_start = self.stream.tell()
         index_offsets, pos, indexes = {}, 0, []
-        for j, cid in enumerate(messages.ids.tolist()):
-            pairs = np.empty((n_f, 2), dtype="<u8")
+        for cid, log_ns, offsets in where:
+            pairs = np.empty((len(log_ns), 2), dtype="<u8")
             pairs[:, 0] = log_ns
-            pairs[:, 1] = offsets[:, j]
+            pairs[:, 1] = offsets
             body = pairs.tobytes()
             rec = struct.pack("<BQHI", 0x07, 6 + len(body), cid, len(body)) + body
             index_offsets[cid] = index_start + pos
             pos += len(rec)
             indexes.append(rec)
-            self.counts[cid] += n_f
+            self.counts[cid] += len(log_ns)
         self.stream.write(b"".join(indexes))
         self.chunk_indexes.append(ChunkIndex(
             message_start_time=t0, message_end_time=t1, chunk_start_offset=start, chunk_length=length,
@@ -898,7 +1024,7 @@ class _McapFile:
             compressed_size=len(compressed), uncompressed_size=len(records)))
         self.start_ns = t0 if self.n_messages == 0 else min(self.start_ns, t0)
         self.end_ns = max(self.end_ns, t1)
-        self.n_messages += n_f * n_c
+        self.n_messages += n_messages
 
     def finish(self) -> None:
         """Data end, the summary (schemas, channels, statistics, chunk and metadata indexes, offsets), footer."""

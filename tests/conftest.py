@@ -5,6 +5,8 @@ import os
 
 from hypothesis import settings
 
+# the first compile's notice (cueing.jit) would be a second stderr line of whichever command compiles first
+os.environ.setdefault("FLIGHTSIM_COMPILE_NOTICE", "0")
 settings.register_profile("ci", derandomize=True, print_blob=True)
 if os.environ.get("CI"):
     settings.load_profile("ci")

@@ -43,7 +43,7 @@ def closed_loop_table(cfgs, frames: int, start: int = 0) -> tuple[dict, M.Limits
     out_at, fb_at = record_offsets(CORE, [FEEDBACK_OUT.index(c) for c in PLANT])
     out, fb = np.empty((len(CORE), len(cfgs), frames)), np.empty((len(PLANT), len(cfgs), frames))
     run_closed_loop_recording(P, plant.params[None, :], plant.initial_state(), u, out_at, out, fb_at, fb)
-    table = {"az_fps2": h["az_fps2"][start:start + frames].copy()}
+    table = {c: h[c][start:start + frames].copy() for c in ("az_fps2", M.SURGE_READ)}
     table.update({c: out[j].T for j, c in enumerate(CORE)})
     table.update({c: fb[j].T for j, c in enumerate(PLANT)})
     return table, M.Limits.from_configs(cfgs)

@@ -68,6 +68,17 @@ def _temporaries(folder: Path) -> list[str]:
     return sorted(p.name for p in folder.iterdir() if TMP_MARK in p.name)
 
 
+def _written_temporaries(folder: Path) -> list[str]:
+    out = []
+    for name in _temporaries(folder):
+        try:
+            if (folder / name).stat().st_size > 0:
+                out.append(name)
+        except FileNotFoundError:  # the probe, gone between the listing and the look
+            pass
+    return out
+
+
 def _start(history: Path, out: Path, plot: Path | None = None) -> subprocess.Popen:
     args = [*_flightsim(), "replay", str(history), "--out", str(out), "--quiet"]
     if plot is not None:
@@ -87,7 +98,7 @@ def test_signal_is_one_line_exit_128_plus_n_and_leaves_nothing(tmp_path, long_hi
     if moment == "0.3 s later":
         time.sleep(0.3)
     elif moment == "while writing":
-        assert _wait_for(lambda: _temporaries(out_dir), proc), "no temporary appeared"
+        assert _wait_for(lambda: _written_temporaries(out_dir), proc), "no temporary appeared"
     proc.send_signal(signum)
     stdout, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 128 + signum, (proc.returncode, stderr)
@@ -102,7 +113,8 @@ def test_after_sigkill_the_next_run_removes_the_stale_temporary(tmp_path, long_h
     out_dir.mkdir()
     out = out_dir / "run.csv"
     proc = _start(long_history, out)
-    assert _wait_for(lambda: _temporaries(out_dir), proc), "no temporary appeared"
+    # the writer's temporary, once it holds data (the output check's probe of the same name is empty)
+    assert _wait_for(lambda: _written_temporaries(out_dir), proc), "no temporary appeared"
     proc.kill()
     proc.communicate(timeout=60)
     stale = _temporaries(out_dir)

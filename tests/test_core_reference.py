@@ -16,7 +16,7 @@ import pytest
 from cueing.batch import run_open_loop
 from cueing.core import compile_params
 from cueing.layout import N_INPUTS, N_OUTPUTS, OUTPUT_NAMES, U_ACCEL_MEAS_V, U_AX_FPS2, U_AY_FPS2, U_AZ_FPS2, U_P_DPS, U_PHI_MEAS_DEG, U_PSI_MEAS_DEG, U_QBAR_PSF, U_THETA_MEAS_DEG
-from cueing.presets import load_config, preset_names
+from cueing.presets import LISTING_EXACT, load_config, preset_names
 
 try:
     from tests.reference import ALGORITHMS, run_reference
@@ -24,6 +24,7 @@ except ImportError:  # tests/ is not a package
     from reference import ALGORITHMS, run_reference
 
 DT = 1.0 / 60.0
+LISTING = list(LISTING_EXACT)  # the project's defaults deviate: cueing-frame-spec "Deviations"
 
 
 def reference_params(cfg) -> dict:
@@ -89,7 +90,7 @@ def compare(cfg, u: np.ndarray, rtol=1e-12, atol=1e-12) -> float:
 @pytest.mark.parametrize("startup", ["settled", "listing"])
 @pytest.mark.parametrize("name", preset_names())
 def test_every_preset_matches_reference(name, startup):
-    cfg = load_config(name, [f"options.startup={startup}"])
+    cfg = load_config(name, [*LISTING, f"options.startup={startup}"])
     u = exercise_inputs(1800, qbar_sweep=name == "final")
     assert compare(cfg, u) <= 1e-12
 
@@ -97,23 +98,23 @@ def test_every_preset_matches_reference(name, startup):
 @pytest.mark.parametrize("mode", ["output", "command", "off"])
 @pytest.mark.parametrize("algorithm", ["CW", "AF1", "AF2"])
 def test_tilt_coordination_matches_reference(mode, algorithm):
-    cfg = load_config("final", ["tilt.enabled=true", f"tilt.mode={mode}", f"heave.algorithm={algorithm}",
+    cfg = load_config("final", [*LISTING, "tilt.enabled=true", f"tilt.mode={mode}", f"heave.algorithm={algorithm}",
                                 "heave.ki_per_s=0.7"])
     compare(cfg, exercise_inputs(1500, qbar_sweep=True))
 
 
 def test_schedule_cw_and_rate_limits_match_reference():
-    cfg = load_config("fc2/cw-4", ["schedule.enabled=true", "limits.qdot_limit_dps2=40",
+    cfg = load_config("fc2/cw-4", [*LISTING, "schedule.enabled=true", "limits.qdot_limit_dps2=40",
                                    "limits.rdot_limit_dps2=15", "accel.cos_correction=false"])
     compare(cfg, exercise_inputs(1500, qbar_sweep=True))
 
 
 def test_reference_comparison_can_fail():
     """A one-percent change of one parameter is seen: the comparison has teeth."""
-    cfg = load_config("fc1/af1-1")
+    cfg = load_config("fc1/af1-1", LISTING)
     u = exercise_inputs(900, qbar_sweep=False)
     out = np.zeros((1, u.shape[0], N_OUTPUTS))
-    run_open_loop(compile_params(load_config("fc1/af1-1", ["heave.kp=2.525"]), DT)[None, :], u, out)
+    run_open_loop(compile_params(load_config("fc1/af1-1", [*LISTING, "heave.kp=2.525"]), DT)[None, :], u, out)
     keys = ("AXP", "AYP", "AZP", "PBDEG", "QBAR", "PPOS", "RPOS", "YPOS", "ACCV")
     ref = run_reference(reference_params(cfg), {k: u[:, i].tolist() for i, k in enumerate(keys)}, DT)
     diff = np.abs(out[0, :, OUTPUT_NAMES.index("theta_cmd_deg")] - np.asarray(ref["PITCHPOS"]))

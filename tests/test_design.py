@@ -105,18 +105,28 @@ def test_configuration_gains_give_the_designed_pole_in_the_core():
 
 
 def test_identified_then_designed_equals_the_design_on_the_plant(tmp_path, capsys):
-    """The chain of the thesis: sysid of the identified plant (its zero held at s = 0) written as a plant
-    configuration, then the design on that configuration, gives the gains of the design on the plant itself."""
+    """The chain of the thesis: sysid of the identified plant in its eq. 3.4 form (no low-frequency extension,
+    crossover 0; its zero held at s = 0) written as a plant configuration, then the design on that
+    configuration, gives the gains of the design on the plant's in-band model."""
     fitted = tmp_path / "fit.toml"
     assert main(["sysid", "identified", "--rate-hz", "500", "--duration-s", "60", "--origin-zeros", "1",
-                 "--out", str(fitted)]) == 0
+                 "--set", "plant.identified_crossover_rad_s=0", "--out", str(fitted)]) == 0
     capsys.readouterr()
     assert main(["design", "--config", str(fitted), "--json"]) == 0
     via_fit = json.loads(capsys.readouterr().out)
+    assert via_fit["plant_model"] == "the plant's own lti model"
     direct = D.design(D.config_loop(load_config("final", ["plant.model=identified"])))
     assert via_fit["kp_p"] == pytest.approx(direct.kp_p, rel=0.01)
     assert via_fit["kp_pi"] == pytest.approx(direct.kp_pi, rel=0.01)
     assert via_fit["config_gains"]["kp_p"] == pytest.approx(direct.config_gains()["kp_p"], rel=0.01)
+    # the default identified plant (its low-frequency pole-zero pair seen at the band's edge): the fit's final
+    # value moves with the pair it finds there, the configuration's gain does not
+    assert main(["sysid", "identified", "--rate-hz", "500", "--duration-s", "60", "--origin-zeros", "1",
+                 "--out", str(fitted)]) == 0
+    capsys.readouterr()
+    assert main(["design", "--config", str(fitted), "--json"]) == 0
+    default_fit = json.loads(capsys.readouterr().out)
+    assert default_fit["config_gains"]["kp_p"] == pytest.approx(direct.config_gains()["kp_p"], rel=0.01)
 
 
 def test_a_fit_without_its_origin_zeros_is_refused():
@@ -126,22 +136,76 @@ def test_a_fit_without_its_origin_zeros_is_refused():
         D.config_loop(loop_cfg)
 
 
-def test_rigid_beam_loop_never_reaches_the_damping(capsys):
+def test_rigid_beams_own_loop_never_reaches_the_damping():
     """The rigid beam's s^2 cancels both integrators and leaves the washout's zero at s = 0: no final value,
-    and the filter poles stay on the real axis (one runs into that zero), so no gain gives zeta 0.707."""
-    loop = D.config_loop(load_config("final"))
+    and the filter poles stay on the real axis (one runs into that zero), so no gain gives zeta 0.707. The
+    identified model with its second origin zero below the band has that zero too."""
+    loop = D.config_loop(load_config("final"), in_band=False)
     assert loop.final_value == 0.0 and "none" in loop.normalisation
     with pytest.raises(FlightsimError, match="never reaches damping ratio 0.707"):
         D.design(loop)
-    assert main(["design", "--config", "final"]) == 2
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "never reaches damping" in err
+    assert D.config_loop(load_config("final", ["plant.model=identified"]), in_band=False).final_value == 0.0
+
+
+def test_design_with_its_defaults_works_on_the_default_plant_and_names_its_model(capsys):
+    """`flightsim design` (final, rigid beam) designs on the identified in-band model, prints it, and its gains
+    are those of the identified plant; the model printed is tf4's shape with K = -6500 |G_beam(j2pi)|/|tf4(j2pi)|
+    computed here from the beam's numbers (12 ft, 0.1 V/g, -0.04 V/deg, 45 rad/s, zeta 0.55)."""
+    assert main(["design"]) == 0
+    text = capsys.readouterr().out
+    assert "plant 'rigid-beam'" in text and "plant model: the identified in-band model H_id" in text
+    assert main(["design", "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    w = 2j * np.pi
+    beam = abs(0.1 / 32.174 * 12.0 * np.pi / 180.0 / 0.04 * w**2 * 45.0**4 / (w**2 + 2 * 0.55 * 45.0 * w + 45.0**2)**2)
+    tf4 = abs(6500.0 * w / np.polyval([1.0, 99.0, 6500.0, 200500.0, 4101000.0], w))
+    assert r["plant_tf"]["num"] == pytest.approx([-6500.0 * beam / tf4, 0.0], rel=1e-3)
+    assert r["plant_tf"]["den"] == [1.0, 99.0, 6500.0, 200500.0, 4101000.0]
+    ident = D.design(D.config_loop(load_config("final", ["plant.model=identified"])))
+    assert r["kp_p"] == pytest.approx(ident.kp_p, rel=1e-12)
+    assert r["poles_p"][0]["zeta"] == pytest.approx(0.707, abs=1e-9)
+
+
+def test_the_plants_own_poles_at_the_designed_gain_are_the_cores():
+    """The rigid beam's own continuous loop (with the core's neutral return) at the designed heave.kp, against
+    the core's own discrete closed-loop poles (cueing.analysis) with that gain: every pole below 20 rad/s
+    agrees within 8 % (the 60 Hz frame's delays and discretisation: the neutral-return pair -0.106 +- 0.109j
+    against -0.107 +- 0.109j, the reals -1.61 against -1.66 and -6.48 against -6.12 rad/s)."""
+    from cueing.analysis import closed_loop_poles
+
+    base = ["schedule.enabled=false"]
+    d = D.design(D.config_loop(load_config("final", base)))
+    kp = d.config_gains()["kp_p"]
+    want = [complex(p["re"], p["im"]) for p in D.plant_poles(load_config("final", base), kp) if p["wn_rad_s"] < 20.0]
+    assert len(want) == 3 and all(p.real < 0.0 for p in want)
+    assert sum(p.imag == 0.0 for p in want) == 2  # on the beam the designed pair does not form: two real poles
+    z = closed_loop_poles(load_config("final", base + [f"heave.kp={kp}"]))
+    s = np.log(z[np.abs(z) > 1e-6].astype(complex)) * 60.0
+    for p in want:
+        got = min(s, key=lambda q: abs(q - p))
+        assert abs(got - p) < 0.08 * abs(p)
+
+
+def test_the_plots_footer_lies_inside_the_figure(thesis):
+    """Issue 19: the footer (normalisation, gains, configuration gains) was one line clipped on the right."""
+    import matplotlib.pyplot as plt
+
+    d = D.design(D.config_loop(load_config("final")))
+    fig = D.figure(d, "design: test", config_units=True)
+    fig.canvas.draw()
+    box = fig.texts[-1].get_window_extent(fig.canvas.get_renderer())
+    width, height = fig.bbox.width, fig.bbox.height
+    plt.close(fig)
+    assert 0.0 <= box.x0 and box.x1 <= width and 0.0 <= box.y0 and box.y1 <= height
+    assert "heave.ki_per_s" in fig.texts[-1].get_text() and "plant model" in fig.texts[-1].get_text()
 
 
 @pytest.mark.parametrize("argv, words", [
     (["design", "--thesis", "--zeta", "1.2"], "lies in (0, 1)"),
     (["design", "--thesis", "--pi-zero", "2"], "must be negative"),
     (["design", "--thesis", "--config", "fc1/af1-1"], "takes no --config"),
+    (["design", "--thesis", "--config", "final"], "takes no --config"),
+    (["design", "--thesis", "--set", "heave.kp=1"], "takes no --config or --set"),
     (["design", "--config", "fc1/cw-1"], "no acceleration feedback"),
     (["design", "--thesis", "--plot", "x.svg"], "*.png"),
 ])

@@ -69,6 +69,11 @@ def test_the_summary_counts_every_clamp_and_stop_as_the_sweeps_do(full_flight):
     table = {**rec.topic("/cueing/command"), **rec.topic("/cueing/internal"), **rec.topic("/plant/feedback")}
     frac = limit_time_frac(table, Limits.from_configs(rec.configs))
     assert s["cueing"][0]["limit_time_frac"] == pytest.approx(float(np.atleast_1d(frac)[0]), abs=1e-12)
+    # corr_az (and its earlier key) is the correlation of the recorded cab a_z with the aircraft's, and the
+    # cue has the aircraft's sign
+    want = np.corrcoef(rec.topic("/aircraft/pilot_station")["az_fps2"], rec.topic("/plant/truth")["az_cab_fps2"])[0, 1]
+    assert s["cueing"][0]["corr_az"] == pytest.approx(want, abs=1e-9) == s["cueing"][0]["az_correlation"]
+    assert want > 0.1
     fe = rec.topic("/formation/error")
     last = fe["t_s"] >= fe["t_s"][-1] - 60.0
     assert s["formation"]["time_in_formation_frac"] == np.mean(fe["in_formation"][last])
@@ -105,7 +110,7 @@ def test_recording_schema_topics_and_metadata(tmp_path):
             props = json.loads(schema.data)["properties"]
             assert set(last) == set(props) and "t_s" in last
     assert set(counts) == set(FRAME_TOPICS) | set(EXTRA_TOPICS)
-    assert all(n == rec.n for n in counts.values())
+    assert all(n == rec.n for t, n in counts.items() if t != "/tanker/state")   # it has its own rate
     assert all(s.encoding == "jsonschema" for s in summary.schemas.values())
     assert all(c.message_encoding == "json" for c in summary.channels.values())
     assert "[receiver]" in meta["scenario"]["toml"] and "[heave]" in meta["config"]["toml"]
@@ -152,12 +157,12 @@ def test_interrupted_flight_leaves_a_readable_recording_and_no_litter(tmp_path, 
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == code, err
-    hist = read_history(out)
+    hist = read_history(tmp_path / "i.partial.mcap")      # an interrupted flight's recording
     assert 2 <= hist.n_frames < 180000
     # written as it flew: every frame flown is in the file, which says why it ends there
     assert hist.metadata["flight"]["frames"] == str(hist.n_frames)
     assert hist.metadata["flight"]["stopped"].startswith("interrupted at t = ")
-    assert sorted(os.listdir(tmp_path)) == ["i.mcap"]
+    assert sorted(os.listdir(tmp_path)) == ["i.partial.mcap"]
 
 
 def test_an_interrupt_while_a_block_is_handed_on_records_every_frame_once(tmp_path):

@@ -44,25 +44,36 @@ def _table(n: int, seed: int) -> tuple[FrameTable, dict]:
 @pytest.mark.parametrize("n,seed", [(2, 0), (7, 1), (300, 2)])
 def test_compiled_message_layout_writes_the_pure_python_bytes(tmp_path, n, seed):
     table, extra = _table(n, seed)
+    start = 1_717_000_000_123_456_789                          # log time of t_s = 0, ns
+    own_t = table["t_s"][::3] + 0.25 / 60.0                    # a topic of its own rate, off the frames' times
+    own = np.random.default_rng(seed).choice(AWKWARD_VALUES, (len(own_t), 2))
     files = []
     for compiled in (False, True):
         path = tmp_path / f"{compiled}.mcap"
         with FrameWriter(path, table.names, table.metadata, {t: tuple(c) for t, c in extra.items()},
-                         compiled=compiled) as w:
+                         compiled=compiled, own_rate_topics={"/own": ("w", "x%")}, start_ns=start) as w:
             for a, b in ((0, 1), (1, n // 2), (n // 2, n)):          # chunks of 1, some, the rest frames
-                w.write({c: table[c][a:b] for c in table.names}, {t: {c: v[a:b] for c, v in cols.items()}
-                                                                    for t, cols in extra.items()})
+                sel = (own_t >= table["t_s"][a]) & (own_t < (table["t_s"][b] if b < n else np.inf))
+                w.write_rows(np.column_stack([table[c][a:b] for c in table.names]),
+                             {t: np.column_stack([v[a:b] for v in cols.values()]) if cols else np.empty((b - a, 0))
+                              for t, cols in extra.items()}, {"/own": (own_t[sel], own[sel])})
         files.append(path.read_bytes())
     assert files[0] == files[1]
     # and those bytes are what they should be: every message is the JSON of its frame's numbers
     back = read_history(tmp_path / "True.mcap", require=())
     assert back.equals(table)
+    seen = []
     with open(tmp_path / "True.mcap", "rb") as f:
-        for _, channel, message in make_reader(f).iter_messages(topics=["/extra/a", "/extra/b"]):
+        for _, channel, message in make_reader(f).iter_messages(topics=["/extra/a", "/extra/b", "/own"]):
             k = message.sequence
             got = json.loads(message.data)
-            want = {"t_s": table["t_s"][k], **{c: v[k] for c, v in extra[channel.topic].items()}}
-            assert got == want and message.log_time == round(table["t_s"][k] * 1e9)
+            if channel.topic == "/own":
+                seen.append(k)
+                want = {"t_s": own_t[k], "w": own[k, 0], "x%": own[k, 1]}
+            else:
+                want = {"t_s": table["t_s"][k], **{c: v[k] for c, v in extra[channel.topic].items()}}
+            assert got == want and message.log_time == message.publish_time == start + round(got["t_s"] * 1e9)
+    assert seen == list(range(len(own_t)))
 
 
 def test_a_writer_that_fails_mid_flight_is_one_error_and_leaves_nothing(tmp_path, monkeypatch):
@@ -129,7 +140,7 @@ def test_a_recording_replaces_the_previous_one_and_a_failed_commit_keeps_it(tmp_
     assert path == out and second != first and read_history(out).n_frames == 120
     _settles(tmp_path, ["r.mcap"])      # the second name the old file kept is gone once the writer is
 
-    def refuse(self, metadata=None):
+    def refuse(self, metadata=None, to=None):
         raise OSError(5, "Input/output error")
 
     monkeypatch.setattr(FrameWriter, "commit", refuse)

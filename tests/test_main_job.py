@@ -42,5 +42,6 @@ def test_fly_to_a_plot_folder_that_cannot_be_made_is_one_line_before_the_flight(
     # /proc takes no new folder: the check fails before anything flies or is written
     assert main(["fly", "fc1", "--duration", "5", "--plot", "/proc/flightsim-plots", "--out", "x.mcap"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == ["flightsim: error: --plot /proc/flightsim-plots: cannot write: No such file or directory"]
+    assert err == ["flightsim: error: --plot /proc/flightsim-plots: folder /proc is not writable "
+                   "(No such file or directory)"]  # the message of every output (flightsim.cli.check_output)
     assert list(tmp_path.iterdir()) == []

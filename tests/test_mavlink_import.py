@@ -200,7 +200,8 @@ def test_truncated_tlog_is_repaired_and_said(tmp_path):
     path.write_bytes(raw[:-17])
     res = import_log(path)
     last = 8 + len(msgs[-1][1].get_msgbuf())   # the cut message is skipped whole
-    assert f"skipped {last - 17} bytes that are not whole messages (corrupt, or cut off at the end)" in res.repairs
+    assert res.counts == {"bytes": {"": last - 17}}
+    assert res.repairs == [f"bytes skipped that are not whole messages (corrupt, or cut off at the end): {last - 17}"]
 
 
 def test_corrupted_bytes_fail_the_crc_and_are_skipped(tmp_path):
@@ -222,7 +223,7 @@ def test_corrupt_bin_value_is_dropped_within_the_bound(tmp_path):
     path = tmp_path / "nan.bin"
     path.write_bytes(bin_bytes(rec))
     res = import_log(path)
-    assert any("dropped 1 non-finite or implausible sample" in r for r in res.repairs)
+    assert res.counts == {"values": {"IMU": 1}}
     assert np.isfinite(res.table["ax_fps2"]).all()
 
 
@@ -254,7 +255,7 @@ def test_time_going_back_a_little_is_reordered_a_lot_is_an_error(tmp_path):
     jitter[k] = (t - 0.05, m)    # arrives in order but stamped 50 ms early (jitter)
     path = tmp_path / "jitter.tlog"
     path.write_bytes(tlog_bytes(mav, jitter))
-    assert any("out of time order" in r for r in import_log(path).repairs)
+    assert import_log(path).counts == {"order": {"HIGHRES_IMU": 1}}
     reset = [(t - 5.0 if t > 1.0 else t, m) for t, m in msgs]   # the clock steps back 5 s
     path.write_bytes(tlog_bytes(mav, reset))
     with pytest.raises(HistoryError, match="time goes back by 4.9"):
@@ -294,4 +295,112 @@ def test_without_pymavlink_the_commands_name_the_extra(tmp_path, monkeypatch, ca
     assert main(["platform", "--listen", "udpin:127.0.0.1:14600"]) == 2
     assert main(["fly", "--mavlink", "udpout:127.0.0.1:14550"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 3 and all(line.endswith("needs pymavlink: pip install 'flightsim[mavlink]'") for line in err)
+    hint = "needs pymavlink: pip install 'flightsim[mavlink]' (from a clone of flightsim: pip install -e '.[mavlink]')"
+    assert len(err) == 3 and all(line.endswith(hint) for line in err)
+
+
+# ---------------------------------------------------------------- corrupt time stamps, foreign files, the output
+
+def _stamped(mav, msgs, bad):
+    """A tlog whose records ``bad`` (indexes) carry a corrupt time: one high bit of the stamp flipped,
+    as one flipped byte of a real log does (the stamp is outside the packet's CRC)."""
+    raw = bytearray()
+    for i, (t, m) in enumerate(msgs):
+        us = int(round((T0_EPOCH + t) * 1e6)) ^ ((1 << 45) if i in bad else 0)
+        raw += struct.pack(">Q", us) + m.pack(mav)
+    return bytes(raw)
+
+
+def test_corrupt_time_stamps_are_dropped_counted_and_the_rest_imported(tmp_path):
+    mav, msgs = tlog_messages(duration_s=20.0, p_of=lambda t: 0.1 * t)
+    kinds = [m.get_type() for _, m in msgs]
+    imu = [i for i, k in enumerate(kinds) if k == "HIGHRES_IMU"]
+    hud = [i for i, k in enumerate(kinds) if k == "VFR_HUD"]
+    bad = {imu[100], imu[101], imu[500], hud[50]}           # two adjacent ones among them
+    path = tmp_path / "stamps.tlog"
+    path.write_bytes(_stamped(mav, msgs, bad))
+    res = import_log(path)
+    assert res.counts == {"times": {"HIGHRES_IMU": 3, "VFR_HUD.airspeed": 1}}
+    # the same log without those records, written independently: the same frames
+    clean = tmp_path / "clean.tlog"
+    clean.write_bytes(tlog_bytes(mav, [x for i, x in enumerate(msgs) if i not in bad]))
+    want = import_log(clean).table
+    for name in ("ax_fps2", "az_fps2", "p_dps", "qbar_psf"):
+        assert np.allclose(res.table[name], want[name], rtol=1e-12, atol=1e-12), name
+
+
+def test_a_time_stamp_set_back_is_dropped_as_one_sample(tmp_path):
+    mav, msgs = tlog_messages(duration_s=10.0)
+    imu = [i for i, (_, m) in enumerate(msgs) if m.get_type() == "HIGHRES_IMU"]
+    raw = bytearray(tlog_bytes(mav, msgs))
+    # record imu[200]'s stamp set 3 s early: a lone sample out of line with both neighbours
+    at = sum(8 + len(m.pack(mav)) for _, m in msgs[:imu[200]])
+    struct.pack_into(">Q", raw, at, struct.unpack_from(">Q", raw, at)[0] - 3_000_000)
+    path = tmp_path / "back.tlog"
+    path.write_bytes(bytes(raw))
+    assert import_log(path).counts == {"times": {"HIGHRES_IMU": 1}}
+
+
+def test_twenty_flipped_bytes_in_a_long_tlog_import(tmp_path):
+    mav, msgs = tlog_messages(duration_s=60.0)
+    raw = bytearray(tlog_bytes(mav, msgs))
+    rng = np.random.default_rng(2)
+    for off in rng.choice(len(raw), 20, replace=False):
+        raw[off] ^= 1 << int(rng.integers(8))
+    path = tmp_path / "flipped.tlog"
+    path.write_bytes(bytes(raw))
+    res = import_log(path)
+    assert res.counts["bytes"][""] > 0 and sum(res.counts["times"].values()) > 0
+    assert res.table["t_s"][-1] > 59.0
+    assert np.allclose(res.table["az_fps2"], -32.174, atol=1e-3)    # nothing corrupt got through
+    assert np.allclose(res.table["p_dps"], math.degrees(0.2), rtol=1e-6)
+
+
+def test_too_many_corrupt_time_stamps_are_an_error(tmp_path):
+    mav, msgs = tlog_messages(duration_s=10.0)
+    imu = [i for i, (_, m) in enumerate(msgs) if m.get_type() == "HIGHRES_IMU"]
+    path = tmp_path / "stamps.tlog"
+    path.write_bytes(_stamped(mav, msgs, set(imu[10::50])))      # 2 % of the IMU's samples
+    with pytest.raises(HistoryError, match="HIGHRES_IMU: 0 of 501 samples .* 10 have implausible times"):
+        import_log(path)
+
+
+def test_an_mcap_named_bin_and_a_shredded_log_are_one_line_each(tmp_path, capfd):
+    from maneuvers.frames import FrameTable
+    from maneuvers.io import write_frames
+
+    n = 20000
+    mcap = write_frames(tmp_path / "h.mcap", FrameTable({"t_s": np.arange(n) / 60.0, **{
+        c: np.sin(np.arange(n) * (k + 1)) for k, c in enumerate(("ax_fps2", "ay_fps2", "az_fps2", "p_dps", "qbar_psf"))}}))
+    foreign = tmp_path / "h.bin"
+    foreign.write_bytes(mcap.read_bytes())
+    rng = np.random.default_rng(0)
+    shredded = {}
+    for suffix, raw in ((".tlog", tlog_bytes(*tlog_messages(duration_s=20.0))), (".bin", bin_bytes(bin_records()))):
+        b = np.frombuffer(raw, dtype=np.uint8).copy()
+        at = rng.choice(len(b), len(b) // 5, replace=False)            # a fifth of the bytes
+        b[at] ^= rng.integers(1, 256, len(at)).astype(np.uint8)
+        shredded[suffix] = tmp_path / f"shred{suffix}"
+        shredded[suffix].write_bytes(b.tobytes())
+    capfd.readouterr()
+    for log in (foreign, shredded[".tlog"], shredded[".bin"]):
+        assert main(["import", str(log), "--out", str(tmp_path / "o.csv")]) == 2
+        out, err = capfd.readouterr()      # the file descriptors': pymavlink's C indexer writes to fd 2
+        assert out == "" and len(err.splitlines()) == 1, err[:500]
+        assert err.startswith(f"flightsim: error: {log}: ") and ("not whole MAVLink messages" in err
+                                                               or "badly damaged" in err), err
+    assert not (tmp_path / "o.csv").exists()
+
+
+def test_the_output_is_a_summary_line_then_a_line_per_kind_of_repair(tmp_path, capsys):
+    mav, msgs = tlog_messages(duration_s=10.0)
+    imu = [i for i, (_, m) in enumerate(msgs) if m.get_type() == "HIGHRES_IMU"]
+    path = tmp_path / "r.tlog"
+    path.write_bytes(_stamped(mav, msgs, {imu[100], imu[300]})[:-5])     # two bad stamps and a cut-off end
+    assert main(["import", str(path), "--out", str(tmp_path / "o.csv")]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith(f"imported {path}: 601 frames at 60 Hz") and lines[0].endswith("2 kinds of repair:")
+    cut = 8 + len(msgs[-1][1].pack(mav)) - 5              # the last record, cut off, is skipped whole
+    assert lines[1].startswith("  bytes skipped that are not whole messages") and lines[1].endswith(f": {cut}")
+    assert lines[2].startswith("  samples dropped whose time is over 0.1 s off") and lines[2].endswith(": 2 (HIGHRES_IMU 2)")
+    assert lines[3] == f"wrote {tmp_path / 'o.csv'}" and len(lines) == 4

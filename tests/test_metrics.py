@@ -42,6 +42,17 @@ def test_pure_delay_gives_its_lag():
     assert M.lag_ms(delayed(x, 12), x, DT) == pytest.approx(-12 * DT * 1000.0, abs=1.0)
 
 
+def test_a_delay_beyond_the_search_window_is_no_lag_not_the_bound():
+    """A slow cue 3 s late against the +-2 s window: the correlation still rises at the bound, which says
+    nothing about the delay; nan, in both paths (shared input and per-configuration inputs)."""
+    x = np.sin(2.0 * np.pi * 0.05 * np.arange(T) * DT) + 0.01 * noise()
+    far = delayed(x, int(3.0 / DT))
+    assert math.isnan(M.lag_ms(x, far, DT))
+    assert math.isnan(M.lag_ms(np.stack([x, x], axis=1), np.stack([far, far], axis=1), DT)[0])
+    n = noise()
+    assert M.lag_ms(n, delayed(n, int(1.9 / DT)), DT) == pytest.approx(1900.0, abs=1.0)  # inside: found
+
+
 def test_lag_of_many_configurations_both_paths():
     """Shared input (the Toeplitz product) and per-configuration inputs (fftconvolve) agree with the delays."""
     x = noise()
@@ -236,9 +247,11 @@ def test_limit_time_share_of_a_ramp_through_the_clamps():
     ramp = np.linspace(-50.0, 50.0, 1001)
     theta = np.clip(ramp, -25.0, 40.0)
     table = {"theta_cmd_deg": theta, "pitch_cmd_v": np.clip(-0.04 * theta, -0.999, 0.999)}
-    # the volt clamp (0.999 V at 0.04 V/deg) binds before either angle clamp: |theta| >= 24.975 deg
+    # the listing's clamps (-25/+40 deg): the volt clamp (0.999 V at 0.04 V/deg) binds before either angle
+    # clamp, |theta| >= 24.975 deg
+    listing = M.Limits(pitch_cmd_min_deg=-25.0, pitch_cmd_max_deg=40.0)
     want = np.mean(np.abs(ramp) >= 24.975)
-    assert M.limit_time_frac(table) == pytest.approx(want, abs=1.5e-3)
+    assert M.limit_time_frac(table, listing) == pytest.approx(want, abs=1.5e-3)
     meas = {"theta_meas_deg": np.clip(ramp, -10.0, 20.0)}
     assert M.limit_time_frac(meas) == pytest.approx(np.mean((ramp <= -10.0) | (ramp >= 20.0)), abs=1.5e-3)
 
@@ -249,6 +262,77 @@ def test_limits_per_configuration():
     lim = M.Limits(pitch_travel_max_deg=np.array([20.0, 25.0]))
     got = M.limit_time_frac({"theta_meas_deg": both}, lim)
     np.testing.assert_allclose(got, [np.mean(theta >= 20.0), np.mean(theta >= 25.0)])
+
+
+def test_a_stop_reported_through_float32_counts_and_a_tenth_of_a_degree_inside_does_not():
+    """The networked base reports the -10 deg stop as -9.9999997 (float32): within LIMIT_TOL, so at the stop,
+    on every path (limit_time_frac, limit_bounds for the sweep's driver, LimitCounter for fly and replay)."""
+    theta = np.array([0.0, -9.9999997, -10.0, -9.999, -9.9, 19.99995, 20.0000001])
+    at = np.array([False, True, True, False, False, True, True])
+    assert M.limit_time_frac({"theta_meas_deg": theta}) == pytest.approx(at.mean(), rel=1e-12)
+    names, lo, hi = M.limit_bounds(M.Limits(), 1)
+    q = names.index("theta_meas_deg")
+    np.testing.assert_array_equal((theta <= lo[q, 0]) | (theta >= hi[q, 0]), at)
+    counter = M.LimitCounter(M.Limits(), 1, ["theta_cmd_deg"], ["theta_meas_deg"])
+    assert counter(np.zeros((1, theta.size, 1)), theta[None, :, None])[0] == at.sum()
+    assert M.LIMIT_TOL < 1e-3  # a value 1e-3 deg inside the stop is off it (the -9.999 sample)
+
+
+def test_felt_pitch_rotation_of_a_rate_step_ends_when_the_canal_adapts():
+    """A cab pitching at a constant 10 deg/s from rest: the canal's perceived rate is
+    10 (tau_a e^(-t/tau_L) - tau_L e^(-t/tau_a)) / (tau_a - tau_L), felt while above 3.6 deg/s."""
+    rate, n = 10.0, 7200
+    theta = rate * DT * np.arange(n)
+    t = DT * np.arange(n)
+    ta, tl = M.CANAL_TAU_A_S, M.CANAL_TAU_L_S
+    perceived = rate * (ta * np.exp(-t / tl) - tl * np.exp(-t / ta)) / (ta - tl)
+    want = np.mean(perceived[1:] > M.PITCH_RATE_THRESHOLD_DPS) * (n - 1) / n  # frame 0: at rest
+    assert M.rot_cue_exceed_frac(theta, DT) == pytest.approx(want, abs=3.0 / n)
+    assert 0.035 < want < 0.05  # felt for about 5 s of the 120 (tau_L ln(10/3.6) = 5.9 s less the adaptation)
+    assert M.rot_cue_exceed_frac(np.full(n, 5.0), DT) == 0.0  # a held attitude is not a rotation
+
+
+def test_tilt_false_cue_is_the_otolith_dc_gain_times_g_sin_theta():
+    """A cab held at theta from the first frame: the otolith (started in steady state) reads 0.4 g sin theta,
+    felt when above 0.17 m/s^2, i.e. for theta above asin(0.17 / (0.4 g)) = 2.48 deg; with no aircraft surge
+    it is a false cue on every frame."""
+    n = 3600
+    g = M.G_FPS2 * M.M_PER_FT
+    edge = math.degrees(math.asin(M.PERCEPTION_THRESHOLD_MPS2 / (M.OTOLITH_K * g)))
+    assert M.tilt_false_cue_frac(np.full(n, edge - 0.05), np.zeros(n), DT) == 0.0
+    assert M.tilt_false_cue_frac(np.full(n, edge + 0.05), np.zeros(n), DT) == 1.0
+    # a tilt the aircraft's own surge matches is no error; the aircraft's surge at engage is the reference
+    step = np.where(np.arange(n) >= 600, 8.0, 0.0)
+    fx = 1.4 + g * np.sin(np.radians(step))
+    assert M.tilt_false_cue_frac(step, fx, DT) == pytest.approx(0.0, abs=1e-12)
+    assert M.tilt_false_cue_frac(step, np.full(n, 1.4), DT) > 0.8
+    # an aircraft surge the other way makes the tilt as false; a missing surge cue alone is not a false one
+    assert M.tilt_false_cue_frac(step, 1.4 - g * np.sin(np.radians(step)), DT) > 0.8
+    assert M.tilt_false_cue_frac(np.zeros(n), fx, DT) == 0.0
+
+
+def test_jerk_exceedance_of_a_specific_force_ramp():
+    """|f[k] - f[k - m]| = j m dt for a ramp of slope j: above 0.17 m/s^2 on every frame from m, or on none."""
+    n = 3600
+    m = round(M.OTOLITH_TAU_S_S / DT)
+    j_edge = M.PERCEPTION_THRESHOLD_MPS2 / (m * DT)
+    t = DT * np.arange(n)
+    assert M.jerk_exceed_frac(1.02 * j_edge * t, DT) == pytest.approx((n - m) / n, rel=1e-12)
+    assert M.jerk_exceed_frac(0.98 * j_edge * t, DT) == 0.0
+
+
+def test_phase_defect_across_the_sinacori_schroeder_bands():
+    np.testing.assert_allclose(M.phase_defect(np.array([0.0, 10.0, 20.0, 30.0, -30.0, 40.0, 95.0])),
+                               [0.0, 0.0, 0.0, 0.5, 0.5, 1.0, 1.0])
+
+
+def test_composite_is_the_weighted_mean_of_its_parts():
+    parts = {k: 0.0 for k in M.COMPOSITE_WEIGHTS}
+    assert M.cue_defect_score(parts) == 0.0
+    assert M.cue_defect_score({k: 1.0 for k in parts}) == pytest.approx(1.0)
+    # false cues and the stops weigh twice a missing cue: 2+2+2+2+1+1+1 = 11 in all
+    assert M.cue_defect_score(parts | {"limit_time_frac": 0.5}) == pytest.approx(2 * 0.5 / 11)
+    assert M.cue_defect_score(parts | {"jerk_exceed_frac": 0.5}) == pytest.approx(0.5 / 11)
 
 
 def test_excursion_and_end_pitch():
@@ -279,15 +363,30 @@ def frame_table(n_cfg=None, seed=0):
 def test_run_metrics_columns_and_types():
     one = M.run_metrics(frame_table(), DT)
     assert tuple(one) == M.METRIC_NAMES
-    assert M.METRIC_NAMES[:14] == ("corr_az", "gain_az", "lag_az_ms", "corr_cmd_meas", "meas_over_cmd", "gain_1rad",
+    assert M.METRIC_NAMES[:14] == ("corr_az", "gain_az_scaled", "lag_az_ms", "corr_cmd_meas", "meas_over_cmd", "gain_1rad",
                                    "phase_1rad_deg", "fidelity", "perceived_err_rms", "false_cue_frac",
                                    "limit_time_frac", "max_pitch_deg", "end_pitch_deg", "jerk_rms")
     assert isinstance(one["fidelity"], str) and one["fidelity"] in M.FIDELITY_LEVELS
     assert all(isinstance(v, float) for k, v in one.items() if k != "fidelity")
-    assert one["gain_az"] == pytest.approx(M.regression_gain(frame_table()["az_fps2"] / 50.0,
+    assert one["gain_az_scaled"] == pytest.approx(M.regression_gain(frame_table()["az_fps2"] / 50.0,
                                                              frame_table()["az_cab_fps2"]), rel=1e-12)
+    # the Sinacori-Schroeder region is read on the gain scaled by Sc1 (the cab is 1/50 of the washout)
+    gain, phase, coh = M.frequency_response(frame_table()["az_fps2"], frame_table()["az_cab_fps2"], DT)
+    assert one["fidelity_gain_scaled"] == pytest.approx(50.0 * gain, rel=1e-12)
+    assert one["fidelity"] == M.fidelity_region(50.0 * gain, phase, coh)
     assert one["meas_over_cmd"] == pytest.approx(0.2, rel=0.02)
     assert one["lag_cmd_meas_ms"] == pytest.approx(250.0, abs=1.0)
+
+
+def test_fidelity_region_of_the_scaled_cue():
+    """A cab giving 1/Sc1 of a slow washout of the aircraft is the scaled cue the design asks for: ``high`` on
+    the gain scaled by Sc1, where the unscaled gain (0.02) would be ``low`` for every configuration."""
+    x = 3.0 * noise(cutoff_hz=5.0)
+    table = {"az_fps2": x - M.G_FPS2, "az_cab_fps2": washout(x, 10.0) / 50.0 - M.G_FPS2, "azhf_fps2": x,
+             "accel_filt_g": x / M.G_FPS2, "theta_meas_deg": np.zeros(T)}
+    r = M.run_metrics(table, DT, M.Limits(sc1=50.0))
+    assert r["fidelity"] == "high" and r["fidelity_gain_scaled"] == pytest.approx(0.995, abs=0.03)
+    assert M.fidelity_region(r["gain_1rad"], r["phase_1rad_deg"], r["coherence_1rad"]) == "low"
 
 
 def test_batch_columns_equal_single_runs():

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from cueing.presets import load_config
+from cueing.presets import LISTING_EXACT, load_config
 from flightsim import metrics as M
 from flightsim.replay import replay
 from maneuvers import histories
@@ -25,8 +25,8 @@ def test_az_correlation_and_gain_match_the_kernel_sums(runs):
     cfgs, tables, sums, batch, dt = runs
     r = M.run_metrics(batch, dt, M.Limits.from_configs(cfgs))
     for i, (cfg, s) in enumerate(zip(cfgs, sums)):
-        assert r["corr_az"][i] == pytest.approx(s.az_correlation, rel=1e-9)
-        assert r["gain_az"][i] == pytest.approx(cfg.heave.sc1 * s.az_gain, rel=1e-9)
+        assert r["corr_az"][i] == pytest.approx(s.corr_az, rel=1e-9)
+        assert r["gain_az_scaled"][i] == pytest.approx(s.gain_az_scaled, rel=1e-9)
         # the cab never passes its stops (+20/-10 deg)
         assert r["max_pitch_deg"][i] <= max(cfg.plant.pitch_max_deg, -cfg.plant.pitch_min_deg)
         assert r["limit_time_frac"][i] >= s.frames_pitch_clamped / 2400
@@ -44,10 +44,10 @@ def test_one_table_gives_the_batch_column(runs):
 
 
 def test_frames_at_a_limit_counted_chunk_by_chunk_are_the_whole_runs_share():
-    # over the whole FC I task `final` rests on the -10 deg pitch stop for long stretches; counted per
-    # chunk of a streamed replay, the frames at a limit are limit_time_frac's over the whole table
+    # over the whole FC I task the listing's `final` rests on the -10 deg pitch stop for long stretches;
+    # counted per chunk of a streamed replay, the frames at a limit are limit_time_frac's over the whole table
     full = histories.load("fc1")
-    cfgs = [load_config("final"), load_config("fc1/cw-1")]
+    cfgs = [load_config("final", LISTING_EXACT), load_config("fc1/cw-1")]
     tables, sums = replay(full, cfgs, chunk_frames=777)
     for cfg, t, s in zip(cfgs, tables, sums):
         frac = M.limit_time_frac({k: t[k] for k in t.names}, M.Limits.from_configs([cfg]))

@@ -20,7 +20,7 @@ from cueing.constants import G_FPS2, R2D
 from cueing.core import compile_params
 from cueing.layout import N_OUTPUTS, O_THETA_CMD_DEG, U_AZ_FPS2, U_QBAR_PSF
 from cueing.plant import N_OUT, build_plant, normal_pair
-from cueing.presets import load_config, preset_names
+from cueing.presets import LISTING_EXACT, load_config, preset_names
 
 DT = 1.0 / 60.0
 QBAR = {"fc1": 134.0, "fc2": 411.0}
@@ -42,7 +42,10 @@ def sensor(cfg, **kw):
     return dataclasses.replace(cfg, plant=dataclasses.replace(cfg.plant, sensor=s))
 
 
-def still(cases, seconds):
+TRIM_AZ_FPS2 = {134.0: -31.832, 411.0: -32.100}  # `flightsim trim` at FC I (205 KTAS, 2,000 ft) and FC II
+
+
+def still(cases, seconds, az_fps2=None):
     """Worst |theta_cmd| per case [(cfg, qbar)] on still level input (the kernel's running
     maximum, so no frame is stored; the cab follows these slow commands through its
     unity-gain servo)."""
@@ -53,7 +56,7 @@ def still(cases, seconds):
         P = np.stack([compile_params(cases[i][0], DT) for i in rows])
         plants = [build_plant(cases[i][0].plant, DT) for i in rows]
         u = np.zeros((n, 5))
-        u[:, U_AZ_FPS2] = -G_FPS2
+        u[:, U_AZ_FPS2] = -G_FPS2 if az_fps2 is None else az_fps2[qbar]
         u[:, U_QBAR_PSF] = qbar
         m = np.zeros((len(rows), N_METRICS))
         run_closed_loop(P, np.stack([p.params for p in plants]), plants[0].initial_state(), u,
@@ -62,11 +65,14 @@ def still(cases, seconds):
     return worst
 
 
-def test_every_preset_holds_neutral_for_180_s_with_the_default_plant():
+@pytest.mark.parametrize("az", [None, TRIM_AZ_FPS2], ids=["minus_g", "trim"])
+def test_every_preset_holds_neutral_for_180_s_with_the_default_plant(az):
+    """Still level flight at -g and at each condition's trimmed a_z (-g cos alpha: the listing's
+    AZP/g + 1 would ramp FC I onto its stop; the engage reference starts from it)."""
     conds = list(conditions())
     assert len(conds) == 24  # 22 thesis presets, final at both conditions
     cases = [(sensor(load_config(n), seed=s), q) for n, q in conds for s in SEEDS]
-    worst = still(cases, 180.0)
+    worst = still(cases, 180.0, az)
     labels = [(n, q, s) for n, q in conds for s in SEEDS]
     beyond = [(labels[i], round(w, 2)) for i, w in enumerate(worst) if w >= 2.0]
     assert not beyond, f"beyond 2 deg of neutral: {beyond}"
@@ -87,8 +93,9 @@ def test_the_start_up_bias_error_ramps_pitch_at_the_predicted_rate():
     """Without converter and with the previous 0.1 mV noise, fc1/af2-2 ramps at
     R2D/XMP Sc2 g Sc1 g_per_v KP tau_IL deg/s per volt of bias error: the
     mechanism the default sensor must respect. The seed with the largest bias
-    error of 40 is taken so that the ramp dominates the noise's own random walk."""
-    cfg0 = load_config("fc1/af2-2")
+    error of 40 is taken so that the ramp dominates the noise's own random walk. The listing's
+    chain: the default neutral return is what stops this ramp."""
+    cfg0 = load_config("fc1/af2-2", LISTING_EXACT)
     noise = 1e-4
     seed = max(range(40), key=lambda s: abs(_bias_error_v(s, noise, cfg0)))
     err_v = _bias_error_v(seed, noise, cfg0)
@@ -127,8 +134,8 @@ STRONG = ("heave.washout_order=3", "heave.washout_wb_rad_s=8", "heave.washout_ze
 def test_the_remedy_holds_1_deg_for_30_minutes_with_5_mV_noise_and_drift(names, overrides):
     conds = [(n, q) for n, q in conditions() if n in names]
     cases = [(sensor(load_config(n, overrides), seed=s, **LONG_SENSOR), q) for n, q in conds for s in range(3)]
-    thesis = [(sensor(load_config(n), seed=0, **LONG_SENSOR), q) for n, q in conds]
+    thesis = [(sensor(load_config(n, LISTING_EXACT), seed=0, **LONG_SENSOR), q) for n, q in conds]
     worst = still(cases + thesis, 1800.0)
     k = len(cases)
     assert np.all(worst[:k] < 1.0), worst[:k]
-    assert np.all(worst[k:] > 5.0)  # the thesis washout does not hold: the remedy is what holds
+    assert np.all(worst[k:] > 5.0)  # the listing's washout does not hold: the remedy is what holds

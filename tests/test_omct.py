@@ -48,12 +48,16 @@ def test_roll_is_scale_washout_and_servo(w):
 @pytest.mark.parametrize("w", [0.631, 1.0, 2.512, 3.981])
 def test_classical_washout_heave_is_sc2_washout_and_pitch_servo(w):
     """CW: cab a_z = a_zHF through the pitch servo (the beam's L theta'' with L = X_BEAM),
-    a_zHF = Sc2 tau s/(tau s + 1) a_z."""
+    a_zHF = Sc2 tau s/(tau s + 1) a_z, times the engage reference's re-centring
+    tau_ref s/(tau_ref s + 1) and the neutral return s^2/(s^2 + 2 z w s + w^2)."""
     cfg = O.quiet(load_config("fc1/cw-1", ["heave.tau_il_s=3", "heave.sc2=0.3"]))
     h, limited = O.response(cfg, O.TESTS[0], w, 134.0)
     s = 1j * w
     servo = servo2(w, cfg.plant.pitch_wn_rad_s, cfg.plant.pitch_zeta) ** 2
-    want = 0.3 * (3.0 * s / (3.0 * s + 1.0)) * servo
+    op = cfg.options
+    wr, zr, tau_ref = op.neutral_return_rad_s, op.neutral_return_zeta, op.reference_tau_s
+    ret = s**2 / (s**2 + 2.0 * zr * wr * s + wr**2) * (tau_ref * s / (tau_ref * s + 1.0))
+    want = 0.3 * (3.0 * s / (3.0 * s + 1.0)) * servo * ret
     assert abs(h) == pytest.approx(abs(want), rel=0.01)
     assert math.degrees(np.angle(h / want)) == pytest.approx(0.0, abs=7.0)  # docs/metrics.md: the discrete lead
     assert not limited

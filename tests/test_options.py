@@ -1,4 +1,5 @@
-"""Options beyond the thesis, each shown to buy what it promises (defaults keep thesis behaviour)."""
+"""Options beyond the thesis, each shown to buy what it promises, on the listing's own chain
+(``LISTING_EXACT``: the project's default deviations off, so each option is seen alone)."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ from cueing.config import G_FPS2, R2D
 from cueing.core import compile_params
 from cueing.layout import (N_INPUTS, N_OUTPUTS, N_STATE, O_PSI_CMD_DEG, O_THETA_CMD_DEG, S_IERR_FPS2S, U_ACCEL_MEAS_V, U_AY_FPS2, U_AZ_FPS2, U_QBAR_PSF,
                            U_THETA_MEAS_DEG)
-from cueing.presets import load_config
+from cueing.presets import LISTING_EXACT, load_config
 
 DT = 1.0 / 60.0
 
@@ -32,7 +33,7 @@ def _step_inputs(seconds: float, step_at_s: float = 1.0, daz=0.0, day=0.0) -> np
     return u
 
 
-CW = ["heave.algorithm=CW", "heave.sc2=0.1", "heave.tau_il_s=1.0", "schedule.enabled=false"]
+CW = ["heave.algorithm=CW", "heave.sc2=0.1", "heave.tau_il_s=1.0", "schedule.enabled=false", *LISTING_EXACT]
 
 
 def test_first_order_washout_leaves_a_sustained_step_ramping():
@@ -91,7 +92,7 @@ def test_anti_windup_lets_the_command_leave_the_clamp_promptly():
 def test_anti_windup_stops_the_error_integral_behind_the_clamp():
     """AF with KI > 0 and a steady accelerometer offset (Section 4.4.2's drift)."""
     def ierr_after(aw: bool) -> tuple[float, float]:
-        cfg = load_config("fc1/af1-1", ["heave.ki_per_s=2.5", f"options.anti_windup={str(aw).lower()}"])
+        cfg = load_config("fc1/af1-1", [*LISTING_EXACT, "heave.ki_per_s=2.5", f"options.anti_windup={str(aw).lower()}"])
         p = compile_params(cfg, DT)[None, :]
         s = np.zeros((1, N_STATE))
         u = _step_inputs(1.0)[:1].copy()
@@ -127,7 +128,7 @@ def test_soft_limit_table_stops_upward_cues_near_travel():
 def test_listing_startup_kick_versus_settled_default():
     """Spec 'Deviations': with the listing's reset FC1/CW-1 at a steady trimmed a_z drifts to the 40 deg clamp."""
     u = _step_inputs(30.0)
-    listing = _run(load_config("fc1/cw-1", ["options.startup=listing"]), u)[:, O_THETA_CMD_DEG]
-    settled = _run(load_config("fc1/cw-1"), u)[:, O_THETA_CMD_DEG]
+    listing = _run(load_config("fc1/cw-1", [*LISTING_EXACT, "options.startup=listing"]), u)[:, O_THETA_CMD_DEG]
+    settled = _run(load_config("fc1/cw-1", LISTING_EXACT), u)[:, O_THETA_CMD_DEG]
     assert listing[-1] == 40.0
     assert np.all(settled == 0.0)

@@ -24,6 +24,9 @@ from cueing.plant import N_STATE, PLANT_MODELS, PlantConfig, SensorConfig, build
     ("yaw_max_deg", 95.0),
     ("arm_ft", 0.0),
     ("pilot_height_ft", float("nan")),
+    ("identified_crossover_rad_s", -0.01),
+    ("identified_crossover_rad_s", 0.7),  # above the identified band's lower edge 0.628 rad/s
+    ("identified_crossover_rad_s", "0.06"),
     ("lti_num", ()),
     ("lti_num", (1.0, 2.0, 3.0)),       # improper against the default 1st-order den below
     ("lti_num", (0.0, 0.0)),
@@ -61,6 +64,11 @@ def test_sensor_field_errors_name_the_field(field, value):
     with pytest.raises(ConfigError) as info:
         SensorConfig(**{field: value})
     assert info.value.field == f"plant.sensor.{field}"
+
+
+def test_identified_crossover_is_zero_up_to_the_bands_edge():
+    assert PlantConfig(identified_crossover_rad_s=0).identified_crossover_rad_s == 0.0
+    assert PlantConfig(identified_crossover_rad_s=0.6283).identified_crossover_rad_s == 0.6283
 
 
 def test_valid_values_are_accepted_and_normalised():

@@ -25,6 +25,7 @@ from cueing.plant import (
     N_OUT, OUT_ACCEL_MEAS_V, OUT_AZ_CAB_FPS2, OUT_PHI_MEAS_DEG, OUT_PSI_MEAS_DEG,
     OUT_THETA_MEAS_DEG, PlantConfig, SensorConfig, build_plant, plant_output, plant_step,
 )
+from cueing.plant.build import PlantSignWarning
 
 G = 32.174
 D2R = math.pi / 180.0
@@ -37,6 +38,7 @@ S_TRUE = 0.1
 S_CODE = 0.5
 HXY_NUM = [6500.0, 0.0]
 HXY_DEN = [1.0, 99.0, 6500.0, 200500.0, 4101000.0]
+WC_ID = 2.0 * math.pi * 0.01  # the identified model's crossover below its band (docs/plant.md)
 
 # no noise, no drift, no converter: the analog signal the dynamics tests compare with
 QUIET = SensorConfig(sensitivity_v_per_g=S_TRUE, noise_v_rms=0.0, drift_v_per_sqrt_s=0.0,
@@ -220,7 +222,8 @@ def test_gravity_tilt_invariant_with_the_cores_cos_correction(model, offset_v):
     acc_bias = out[OUT_ACCEL_MEAS_V]
     assert acc_bias == pytest.approx(offset_v + S_TRUE, abs=1e-15)
     assert out[OUT_AZ_CAB_FPS2] == pytest.approx(-G, abs=1e-12)
-    for k in range(600):
+    # held long enough to settle: 6 s for the beam, 40 time constants 1/w_c for the identified path
+    for k in range(600 if model == "rigid-beam" else int(40.0 / WC_ID / DT)):
         plant_step(plant.params, ps, -0.04 * 10.0, 0.0, 0.0, k, out)
     ppos = out[OUT_THETA_MEAS_DEG]
     assert ppos == pytest.approx(10.0, abs=1e-9)
@@ -266,6 +269,7 @@ def calibrated_hxy_gain():
 
 
 def test_identified_model_shape_and_gain_calibration():
+    """H = K s/den_B(s) * s/(s + w_c): eq. 3.4 calibrated, with the second origin zero below the band."""
     plant = build_plant(cfg(model="identified"), DT)
     k = calibrated_hxy_gain()
     # the kernel's beam and identified responses agree in magnitude at 1 Hz
@@ -273,8 +277,9 @@ def test_identified_model_shape_and_gain_calibration():
     g_id = sine_gain(plant, 0, 1.0, 0.004, OUT_ACCEL_MEAS_V, DT)
     assert abs(g_id) == pytest.approx(abs(g_beam), rel=2e-3)  # both ZOH-sampled; differ by aliasing only
     for f_hz in (0.5, 1.0, 2.0, 5.0, 10.0):
-        got = sine_gain(plant, 0, f_hz, 0.004, OUT_ACCEL_MEAS_V, DT)
-        want = zoh_sampled([k, 0.0], HXY_DEN, 2 * np.pi * f_hz, DT)
+        # settled for 120 s: the start-up transient of the pole at -w_c decays as exp(-w_c t)
+        got = sine_gain(plant, 0, f_hz, 0.004, OUT_ACCEL_MEAS_V, DT, t_settle=120.0)
+        want = zoh_sampled([k, 0.0, 0.0], np.polymul(HXY_DEN, [1.0, WC_ID]), 2 * np.pi * f_hz, DT)
         assert abs(got - want) <= 1e-6 * abs(want)
 
 
@@ -285,6 +290,7 @@ def test_identified_keeps_servo_angle_for_potentiometer():
         np.testing.assert_array_equal(a[:, ch], b[:, ch])
 
 
+@pytest.mark.filterwarnings("ignore::cueing.plant.build.PlantSignWarning")
 def test_lti_first_order_step_is_exact_at_frame_instants():
     """lti 2/(s+5): accel volts after a 1 V step = 0.4 (1 - e^{-5 t}) at every sample."""
     plant = build_plant(cfg(model="lti", lti_num=(2.0,), lti_den=(1.0, 5.0)), DT)
@@ -295,6 +301,7 @@ def test_lti_first_order_step_is_exact_at_frame_instants():
     np.testing.assert_allclose(dyn, 0.4 * (1 - np.exp(-5 * t)), rtol=0, atol=1e-12)
 
 
+@pytest.mark.filterwarnings("ignore::cueing.plant.build.PlantSignWarning")
 def test_lti_feedthrough_uses_the_held_command():
     """lti s/(s+5) (biproper): after a 1 V step, y = e^{-5 t} at the samples t = dt, 2 dt, ..."""
     plant = build_plant(cfg(model="lti", lti_num=(1.0, 0.0), lti_den=(1.0, 5.0)), DT)
@@ -305,10 +312,13 @@ def test_lti_feedthrough_uses_the_held_command():
 
 
 def test_lti_with_thesis_tf4_is_the_uncalibrated_identified_shape():
-    """lti = App. B tf4 exactly; identified = tf4 * K/6500: responses scale by that factor."""
-    lti = simulate(build_plant(cfg(model="lti", lti_num=tuple(HXY_NUM), lti_den=tuple(HXY_DEN)), DT),
+    """lti = App. B tf4 exactly (its printed sign: warned, kept); identified without its low-frequency
+    extension (crossover 0) = tf4 * K/6500: responses scale by that factor."""
+    with pytest.warns(PlantSignWarning):
+        lti_plant = build_plant(cfg(model="lti", lti_num=tuple(HXY_NUM), lti_den=tuple(HXY_DEN)), DT)
+    lti = simulate(lti_plant, np.tile([0.1, 0.0, 0.0], (100, 1)))
+    idn = simulate(build_plant(cfg(model="identified", identified_crossover_rad_s=0.0), DT),
                    np.tile([0.1, 0.0, 0.0], (100, 1)))
-    idn = simulate(build_plant(cfg(model="identified"), DT), np.tile([0.1, 0.0, 0.0], (100, 1)))
     grav = S_TRUE * np.cos(lti[:, OUT_THETA_MEAS_DEG] * D2R)
     scale = calibrated_hxy_gain() / 6500.0
     # atol: round-off of the 0.1 V gravity term the dynamic part is extracted from

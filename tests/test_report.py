@@ -33,7 +33,7 @@ THESIS_OVERALL = {
     "fc2/af1-1": 2, "fc2/af1-2": 3, "fc2/cw-1": 3, "fc2/cw-2": 2, "fc2/af2-1": 1, "fc2/af2-2": 2,
     "fc2/af1-3": 1, "fc2/af1-4": 1, "fc2/cw-3": 1, "fc2/cw-4": 1, "fc2/cw-5": 2, "fc2/af2-3": 3,
 }
-REQUIRED = ("preset", "condition", "algorithm", "corr_az", "gain_az", "lag_az_ms", "corr_cmd_meas", "meas_over_cmd",
+REQUIRED = ("preset", "condition", "algorithm", "corr_az", "gain_az_scaled", "lag_az_ms", "corr_cmd_meas", "meas_over_cmd",
             "gain_1rad", "phase_1rad_deg", "fidelity", "perceived_err_rms", "false_cue_frac", "limit_time_frac",
             "max_pitch_deg", "end_pitch_deg", "jerk_rms", "pilot_overall")
 
@@ -134,12 +134,51 @@ def test_thesis_report_is_self_contained_with_the_numbers(thesis):
     assert "<script" not in page and "http://" not in page and "https://" not in page
     assert len(re.findall(r"<img ", page)) == 22  # each preset's time-history plots
     rows = [r for r in _rows(thesis)]
-    rho, p, _ = spearman(rows, "perceived_err_rms")
-    assert f"rho = {rho:+.3f}, p = {p:.3g}" in page
+    for cond in ("I", "II"):
+        rho, p, n = spearman([r for r in rows if r["condition"] == cond], "perceived_err_rms")
+        assert f"condition {cond}: rho = {rho:+.3f}, p = {p:.3g} (n = {n})" in page
+    assert 'id="validation"' in page
+    assert "Subject to <code>limit_time_frac&lt;=0.01</code> (the default" in page
     for c in conclusion_checks(rows):
         verdict = "holds" if c["holds"] else "does not hold"
         assert f"{c['better']} {c['mean_better']:.3f} vs {c['worse']} {c['mean_worse']:.3f}" in page
         assert verdict in page
+
+
+def test_thesis_validation_csv_has_every_condition_attribute_and_metric(thesis):
+    """validation.csv beside results.csv: 2 conditions x 7 attributes x each numeric metric, n = 10 and 12,
+    rho as spearmanr of the results' column (oriented) against the rating, inside its interval."""
+    from scipy.stats import spearmanr
+
+    from flightsim.report import badness, number
+    from flightsim.sweep.validation import ATTRIBUTES
+
+    with open(thesis / "validation.csv", newline="", encoding="utf-8") as f:
+        val = list(csv.DictReader(f))
+    rows = _rows(thesis)
+    metrics = {v["metric"] for v in val}
+    assert {"cue_defect_score", "limit_time_frac", "perceived_err_rms", "fidelity"} <= metrics
+    assert len(val) == 2 * len(ATTRIBUTES) * len(metrics)
+    assert {(v["condition"], v["n"]) for v in val if v["metric"] == "cue_defect_score"} == {("I", "10"), ("II", "12")}
+    for v in val:  # a configuration whose metric is undefined (a lag not found within +-2 s) is left out
+        at = [r for r in rows if r["condition"] == v["condition"]]
+        assert int(v["n"]) == sum(r[v["metric"]].lower() not in ("", "nan") for r in at), v
+    (one,) = [v for v in val if (v["condition"], v["attribute"], v["metric"]) == ("II", "overall", "cue_defect_score")]
+    sel = [r for r in rows if r["condition"] == "II"]
+    want = spearmanr([badness(one["metric"], number(r[one["metric"]])) for r in sel],
+                     [float(r["pilot_overall"]) for r in sel]).statistic
+    assert float(one["rho"]) == pytest.approx(want, abs=1e-4)
+    assert float(one["ci_lo"]) <= float(one["rho"]) <= float(one["ci_hi"])
+    # smoothness is 1 for all 22: no rho, and the row says why
+    assert all(v["rho"] == "" and "rated the same" in v["note"] for v in val if v["attribute"] == "smoothness")
+
+
+def test_no_metric_reads_the_same_for_every_preset(thesis):
+    rows = _rows(thesis)
+    from flightsim.metrics import METRIC_NAMES
+
+    same = [m for m in METRIC_NAMES if len({r[m] for r in rows}) == 1]
+    assert same == [], same
 
 
 def test_a_grid_sweep_report_has_a_heat_map_per_source_and_configuration(tmp_path):

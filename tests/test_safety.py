@@ -378,10 +378,14 @@ def test_spike_of_any_size_is_a_one_frame_hold(case, v):
 @st.composite
 def cw_heave_case(draw):
     """Classical washout (fixed Sc2, first-order washout) with flight-like
-    inputs, and a spike of any value in a_z at frame k >= 1."""
+    inputs, and a spike of any value in a_z at frame k >= 1. The listing's chain
+    (1/s^2 integrators, hard clamps, the -g reference), for which the distance
+    below is exact: the envelope in front of it is the same in every mode."""
     cfg = from_mapping(CueingConfig, {"heave": {"algorithm": "CW", "sc2": draw(pos(0.0, 1.0)),
                                                 "tau_il_s": draw(pos(0.02, 5.0))},
-                                      "schedule": {"enabled": False}, "tilt": {"enabled": draw(st.booleans())}})
+                                      "schedule": {"enabled": False}, "tilt": {"enabled": draw(st.booleans())},
+                                      "options": {"reference": "listing", "neutral_return_rad_s": 0.0},
+                                      "limits": {"envelope": "listing"}})
     u = draw(finite_inputs(extreme=False))
     return cfg, u, draw(st.integers(1, N_FRAMES - 1)), draw(SPIKES)
 
@@ -530,7 +534,9 @@ def _fade_case(kind: str, **safety):
     t = np.arange(n) * DT
     u = np.zeros((n, N_INPUTS))
     u[:, U_AZ_FPS2], u[:, U_QBAR_PSF], u[:, U_ACCEL_MEAS_V] = -G, 134.0, 0.5
-    cfg = from_mapping(CueingConfig, {"heave": {"algorithm": "CW"}, "limits": {"roll_max_deg": roll_max},
+    # the listing's hard roll clamp (no braking), which these cases place the fade against
+    cfg = from_mapping(CueingConfig, {"heave": {"algorithm": "CW"},
+                                      "limits": {"roll_max_deg": roll_max, "envelope": "listing"},
                                       "safety": {"hold_timeout_s": 0.0 if kind in ("toward", "clamp") else 0.25,
                                                  **safety}})
     if kind == "rest":
@@ -562,7 +568,7 @@ def _roll_sine_case():
     u[:, U_AZ_FPS2], u[:, U_QBAR_PSF], u[:, U_ACCEL_MEAS_V] = -G, 134.0, 0.5
     u[:, U_P_DPS] = 264.21473104681377 * np.sin(2 * np.pi * 0.13518271357340042 * t)
     u[364:, U_AX_FPS2] = np.nan
-    cfg = from_mapping(CueingConfig, {"heave": {"algorithm": "CW"},
+    cfg = from_mapping(CueingConfig, {"heave": {"algorithm": "CW"}, "limits": {"envelope": "listing"},
                                       "safety": {"hold_timeout_s": 0.0, "fade_rate_dps": 5.0,
                                                  "fade_accel_dps2": 100.0}})
     return cfg, u, 364

@@ -46,8 +46,9 @@ def test_fragment_round_trips_through_replays_config_loading(tmp_path, capsys):
     out = tmp_path / "sched.toml"
     assert main(["schedule", "--anchor", "411:0.7", "--anchor", "150:2.0", "--base", "fc1/af1-1",
                  "--out", str(out)]) == 0
-    printed = capsys.readouterr().out
-    assert printed == out.read_text()
+    assert capsys.readouterr().out == f"wrote {out}\n"  # on stdout, as every command's, without the file's text
+    assert main(["schedule", "--anchor", "411:0.7", "--anchor", "150:2.0", "--base", "fc1/af1-1"]) == 0
+    assert capsys.readouterr().out == out.read_text()  # without --out, stdout is the file
     (cfg,) = load_configs([str(out)], [])
     sch = cfg.schedule
     assert (sch.enabled, sch.qbar_lo_psf, sch.kp_lo, sch.qbar_hi_psf, sch.kp_hi) == (True, 150.0, 2.0, 411.0, 0.7)

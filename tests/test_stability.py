@@ -85,7 +85,7 @@ def test_shipped_histories_run_without_fault_and_final_without_railing(fc):
     _, sums = replay(histories.load(fc), [load_config(n) for n in names])
     for s in sums:
         assert s.frames_fault == 0, s.name
-        assert np.isfinite(s.az_correlation), s.name
+        assert np.isfinite(s.corr_az), s.name
     assert sums[-1].frames_pitch_clamped == 0
 
 

@@ -116,6 +116,14 @@ def test_ranges_give_their_end_points_and_even_steps(hist):
     ('histories = ["fc1"]\n[grid]\n"heave.kp" = []', "grid.heave.kp"),
     ('[[group]]\nconfigs = ["final"]', "group[0]"),
     ('histories = ["fc1"]\nhistories = ["fc2"]', "not valid TOML"),
+    ('scenarios = ["fc1"]\nseeds = [1, 1]', "seeds"),
+    ('scenarios = ["fc1"]\nseeds = [-1]', "seeds"),
+    ('scenarios = ["fc1"]\nseeds = 3', "seeds"),
+    ('[[group]]\nhistory = "fc1"\nseeds = [1]', "group[0].seeds"),
+    ('histories = ["fc1"]\nratings = "yes"', "ratings"),
+    ('histories = ["fc1"]\nrank = "fidelity"', "rank"),
+    ('histories = ["fc1"]\nconstraints = ["limit_time_frac~0.01"]', "constraints"),
+    ('histories = ["fc1"]\nmetrics = ["corr_az"]\nconstraints = ["jerk_rms<1"]', "constraints"),
 ])
 def test_a_bad_spec_is_one_line_naming_the_field_and_exits_2(tmp_path, capsys, body, field):
     spec = _spec_file(tmp_path, body)
@@ -414,3 +422,45 @@ metrics = ["corr_cmd_meas", "meas_over_cmd"]
     assert len({r["meas_over_cmd"] for r in rows}) == 3
     ref = _single(hist, "fc1/af1-1", ["plant.sensor.sensitivity_v_per_g=0.2"])
     assert float(rows[2]["meas_over_cmd"]) == pytest.approx(ref["meas_over_cmd"], rel=1e-12)
+
+
+def test_a_scenario_flown_at_each_seed_is_a_source_per_seed(tmp_path):
+    """seeds = [1, 2]: two flights (turbulence and remnant differ), each swept, labelled with its seed."""
+    sc = tmp_path / "short.toml"
+    sc.write_text('name = "short"\nduration_s = 6.0\nsettle_s = 1.0\n')
+    spec = load_spec(_spec_file(tmp_path, f'scenarios = ["{sc}"]\nseeds = [1, 2]\nconfigs = ["fc1/af1-1"]\n'
+                                          'metrics = ["corr_az", "max_pitch_deg"]'))
+    assert [g.source.seed for g in spec.groups] == [1, 2]
+    res = run_sweep(spec, tmp_path / "out", workers=1, report=False)
+    rows = _rows(tmp_path / "out")
+    assert res.n_failed == 0 and [r["source"] for r in rows] == [f"scenario:{sc}:seed=1", f"scenario:{sc}:seed=2"]
+    assert rows[0]["corr_az"] != rows[1]["corr_az"]
+    sources = load_sources(spec)
+    a, b = (sources[g.source.label].inputs["az_fps2"] for g in spec.groups)
+    assert not np.array_equal(a, b)
+
+
+def test_the_validation_sweep_flies_each_condition_at_three_seeds_with_its_own_presets():
+    from flightsim.sweep.spec import thesis_spec
+
+    spec = thesis_spec("validation")
+    assert spec.thesis and [(g.source.spec, g.source.seed) for g in spec.groups] == [
+        ("fc1", 1), ("fc1", 2), ("fc1", 3), ("fc2", 1), ("fc2", 2), ("fc2", 3)]
+    assert all(c.startswith(g.source.spec + "/") for g in spec.groups for c in g.configs)
+    assert sum(len(g.configs) for g in spec.groups) == 3 * 22
+    assert spec.constraints == ("limit_time_frac<=0.01",) and spec.rank == "perceived_err_rms"
+
+
+def test_the_default_ranking_puts_a_case_on_the_stops_after_every_case_off_them(tmp_path):
+    from flightsim.report import ranked
+
+    rows = [{"case": "0", "perceived_err_rms": "0.1", "limit_time_frac": "0.5"},
+            {"case": "1", "perceived_err_rms": "0.3", "limit_time_frac": "0.0"},
+            {"case": "2", "perceived_err_rms": "0.2", "limit_time_frac": "0.01"},
+            {"case": "3", "perceived_err_rms": "0.05", "limit_time_frac": "0.02"}]
+    spec = parse_spec({"histories": ["fc1"]}, "s.toml")
+    order = ranked(rows, spec.rank, spec.constraints)
+    assert [(r["case"], ok) for r, ok in order] == [("2", True), ("1", True), ("3", False), ("0", False)]
+    free = parse_spec({"histories": ["fc1"], "constraints": []}, "s.toml")
+    assert free.constraints == () and [r["case"] for r, _ in ranked(rows, free.rank, free.constraints)] == [
+        "3", "0", "2", "1"]

@@ -113,8 +113,9 @@ def test_origin_zeros_are_held_exactly(rigid):
 
 
 def test_identified_plant_fit_recovers_eq_3_4():
-    """H_id = K s / (s^4 + 99 s^3 + 6500 s^2 + 200500 s + 4101000) (eq. 3.4 / App. B tf4, K calibrated)."""
-    cfg, u, run = _run("identified", seed=3)
+    """H_id = K s / (s^4 + 99 s^3 + 6500 s^2 + 200500 s + 4101000) (eq. 3.4 / App. B tf4, K calibrated): the
+    identified plant without its low-frequency extension (crossover 0)."""
+    cfg, u, run = _run("identified", seed=3, settings=["plant.identified_crossover_rad_s=0"])
     ident = sysid.identify(u, run.accel_meas_v, 1.0 / RATE_HZ, delay_frames=0.5)
     fit = ident.fit
     assert (len(fit.num) - 1, len(fit.den) - 1) == (1, 4)
@@ -127,6 +128,17 @@ def test_identified_plant_fit_recovers_eq_3_4():
         assert g["wn_rad_s"] == pytest.approx(t["wn_rad_s"], rel=0.04)
         assert g["zeta"] == pytest.approx(t["zeta"], rel=0.08)
     w = np.geomspace(2.0, 150.0, 50)
+    h_true = np.polyval(num, 1j * w) / np.polyval(den, 1j * w)
+    assert np.max(np.abs(fit.response(w) / h_true - 1.0)) < 0.03
+
+
+def test_the_default_identified_plant_is_fitted_as_it_is_in_the_band():
+    """With its second origin zero below the band (pole at 0.0628 rad/s, 10 % of H_id at the band's edge) the
+    fit follows the plant's full response, not eq. 3.4 alone: within 3 % over the band."""
+    cfg, u, run = _run("identified", seed=3)
+    fit = sysid.identify(u, run.accel_meas_v, 1.0 / RATE_HZ, delay_frames=0.5).fit
+    w = np.geomspace(2.0 * np.pi * sysid.BAND_HZ[0], 150.0, 60)
+    num, den = build_plant(cfg, 1.0 / RATE_HZ).pitch_accel_tf()
     h_true = np.polyval(num, 1j * w) / np.polyval(den, 1j * w)
     assert np.max(np.abs(fit.response(w) / h_true - 1.0)) < 0.03
 

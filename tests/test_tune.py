@@ -51,6 +51,18 @@ def test_a_binding_constraint_holds_at_the_result(short):
     assert replayed(short, res.config, "max_pitch_deg") == pytest.approx(res.constraints["max_pitch_deg"], rel=1e-9)
 
 
+def test_the_stops_are_a_constraint_unless_the_caller_sets_one(short):
+    """Without a constraint on limit_time_frac the search has limit_time_frac<=0.01 and says so; the
+    caller's own bound replaces it."""
+    res = T.tune(short, "af1", "corr_az", [], popsize=4, maxiter=2, seed=3)
+    assert "limit_time_frac" in res.constraints and "default constraint limit_time_frac<=0.01" in res.note
+    assert res.feasible and res.constraints["limit_time_frac"] <= 0.01
+    assert replayed(short, res.config, "limit_time_frac") == pytest.approx(res.constraints["limit_time_frac"])
+    assert "limit_time_frac<=0.01" in res.config.description
+    free = T.tune(short, "af1", "corr_az", ["limit_time_frac<=1"], popsize=4, maxiter=2, seed=3)
+    assert free.note == "" and "limit_time_frac<=1" in free.config.description
+
+
 def test_batch_rows_equal_single_runs(short):
     """The population's lockstep batch gives each candidate what it gives alone."""
     from cueing.presets import config_mapping
@@ -67,7 +79,7 @@ def test_batch_rows_equal_single_runs(short):
 
 def test_score_senses():
     assert T.score("corr_az", np.array([0.9]))[0] < T.score("corr_az", np.array([0.5]))[0]
-    np.testing.assert_allclose(T.score("gain_az", np.array([2.0, 0.5, 1.0])), [math.log(2), math.log(2), 0.0])
+    np.testing.assert_allclose(T.score("gain_az_scaled", np.array([2.0, 0.5, 1.0])), [math.log(2), math.log(2), 0.0])
     assert T.score("lag_az_ms", np.array([-40.0]))[0] == 40.0
     assert T.score("jerk_rms", np.array([np.nan]))[0] == math.inf
     assert "fidelity" not in T.NUMERIC_METRICS  # categorical

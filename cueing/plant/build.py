@@ -7,6 +7,7 @@ import dataclasses
 import hashlib
 import math
 import os
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -105,12 +106,13 @@ def rigid_beam_accel_tf(cfg: PlantConfig) -> tuple[np.ndarray, np.ndarray]:
     return np.array([k * wn**4, 0.0, 0.0]), np.polymul(pair, pair)
 
 
-def identified_accel_tf(cfg: PlantConfig) -> tuple[np.ndarray, np.ndarray]:
-    """Thesis H_xy shape K s / (s^4 + 99 s^3 + 6500 s^2 + 200500 s + 4101000), gain calibrated.
+def identified_band_tf(cfg: PlantConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Thesis H_xy shape K s / (s^4 + 99 s^3 + 6500 s^2 + 200500 s + 4101000), gain calibrated: the
+    identified model inside the band it was measured in (0.1-25 Hz).
 
     |K| makes |H(j 2 pi)| equal the rigid beam's |G(j 2 pi)|; the sign of K is the
-    sign of the beam gain (the wiring's V/deg), so that at low frequency the
-    identified loop has the sense the thesis analysis (eq. 4.7-4.9) assumes.
+    sign of the beam gain (the wiring's V/deg), so that the cab first moves the way
+    the beam's does (``cue_sign``).
     """
     s = 1j * CALIBRATION_RAD_S
     num_b, den_b = rigid_beam_accel_tf(cfg)
@@ -118,6 +120,38 @@ def identified_accel_tf(cfg: PlantConfig) -> tuple[np.ndarray, np.ndarray]:
     thesis = abs(np.polyval(HXY_NUM, s) / np.polyval(HXY_DEN, s))
     k = math.copysign(HXY_NUM[0] * beam / thesis, cfg.pitch_v_per_deg)
     return np.array([k, 0.0]), np.array(HXY_DEN)
+
+
+def identified_accel_tf(cfg: PlantConfig) -> tuple[np.ndarray, np.ndarray]:
+    """The identified model: H_id(s) s/(s + w_c), w_c = ``identified_crossover_rad_s``.
+
+    In the band (0.63 rad/s up) it is H_id (``identified_band_tf``) within
+    w_c/|j w + w_c| (0.5 % in magnitude, 5.7 deg in phase at 0.628 rad/s for the
+    default w_c = 0.0628 rad/s); below w_c the second zero at the origin gives the s^2 of a
+    rigid cab on a position servo (acceleration L theta'', zero at DC). w_c = 0: H_id alone.
+    """
+    num, den = identified_band_tf(cfg)
+    wc = cfg.identified_crossover_rad_s
+    if wc == 0.0:
+        return num, den
+    return np.polymul(num, [1.0, 0.0]), np.polymul(den, [1.0, wc])
+
+
+def cue_sign(num, den, cfg: PlantConfig) -> int:
+    """+1 when a pitch-command step moves the accelerometer path first the way the rigid beam of
+    ``cfg`` moves it, -1 when it is inverted.
+
+    A step's response starts as (b_0/a_0) t^r / r! (r the relative degree, b_0, a_0 the leading
+    coefficients: its first Markov parameter); the beam's starts with the sign of its gain, that
+    of the wiring's V/deg.
+    """
+    num = np.trim_zeros(np.asarray(num, float), "f")
+    lead = num[0] / float(den[0])
+    return 1 if math.copysign(1.0, lead) == math.copysign(1.0, cfg.pitch_v_per_deg) else -1
+
+
+class PlantSignWarning(UserWarning):
+    """An "lti" accelerometer path whose cab moves against the command (``cue_sign`` -1)."""
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -135,7 +169,7 @@ class Plant:
         return np.zeros(self.n_state)
 
     def pitch_accel_tf(self) -> tuple[np.ndarray, np.ndarray]:
-        """Continuous small-signal pitch command volts -> accelerometer volts (num, den)."""
+        """Continuous small-signal pitch command volts -> accelerometer volts (num, den) at every frequency."""
         if self.model == "rigid-beam":
             return rigid_beam_accel_tf(self.config)
         if self.model == "identified":
@@ -187,8 +221,17 @@ def build_plant(cfg: PlantConfig, dt_s: float) -> Plant:
 
     if cfg.model != "rigid-beam":
         num, den = identified_accel_tf(cfg) if cfg.model == "identified" else (cfg.lti_num, cfg.lti_den)
+        if cfg.model == "lti" and cue_sign(num, den, cfg) < 0:
+            warnings.warn(f"plant 'lti' ({_poly(num)})/({_poly(den)}) inverts the cue: a pitch-command step "
+                          f"moves the cab first against the rigid beam with plant.pitch_v_per_deg = "
+                          f"{cfg.pitch_v_per_deg:g} (docs/plant.md, \"Sign conventions\")", PlantSignWarning,
+                          stacklevel=2)
         _put_state_space(p, num, den, dt_s)
     return Plant(model=cfg.model, params=p, n_state=L.N_STATE, dt_s=dt_s, config=cfg)
+
+
+def _poly(c) -> str:
+    return ", ".join(f"{v:.6g}" for v in c)
 
 
 def _put_state_space(p: np.ndarray, num, den, dt_s: float) -> None:

@@ -17,6 +17,9 @@ LTI_MAX_ORDER = 8
 
 PLANT_MODELS = ("rigid-beam", "identified", "lti")
 
+IDENTIFIED_BAND_RAD_S = (2.0 * math.pi * 0.1, 2.0 * math.pi * 25.0)
+"""The band the thesis measured the pitch accelerometer path in (Sec. 3.3: "0.1 to 25 Hz"), rad/s."""
+
 
 # Seeds are stored exactly in a float64 parameter vector.
 SEED_LIMIT = 2**53
@@ -112,8 +115,10 @@ class PlantConfig:
 
     ``model`` selects the pitch-axis accelerometer path: ``"rigid-beam"`` (beam
     kinematics of the servo angle), ``"identified"`` (thesis H_xy shape, gain
-    calibrated to the beam at 1 Hz) or ``"lti"`` (``lti_num``/``lti_den``,
-    pitch command volts -> accelerometer volts, dynamic part).
+    calibrated to the beam at 1 Hz, times s/(s + ``identified_crossover_rad_s``):
+    a second zero at the origin below the identified band) or ``"lti"``
+    (``lti_num``/``lti_den``, pitch command volts -> accelerometer volts, dynamic part;
+    default: the thesis tf4 with its sign taken from the -0.04 V/deg wiring).
     ``*_v_per_deg`` is the servo card's view of the command wiring
     (command volts per degree of commanded cab angle).
     """
@@ -139,7 +144,8 @@ class PlantConfig:
     yaw_rate_max_dps: float = 30.0
     arm_ft: float = 12.0
     pilot_height_ft: float = 0.0
-    lti_num: tuple[float, ...] = (6500.0, 0.0)
+    identified_crossover_rad_s: float = 2.0 * math.pi * 0.01
+    lti_num: tuple[float, ...] = (-6500.0, 0.0)
     lti_den: tuple[float, ...] = (1.0, 99.0, 6500.0, 200500.0, 4101000.0)
     sensor: SensorConfig = dataclasses.field(default_factory=SensorConfig)
 
@@ -168,6 +174,12 @@ class PlantConfig:
             _set(self, f"{axis}_min_deg", lo)
         _set(self, "arm_ft", _positive(p + "arm_ft", self.arm_ft))
         _set(self, "pilot_height_ft", _number(p + "pilot_height_ft", self.pilot_height_ft))
+        crossover = _non_negative(p + "identified_crossover_rad_s", self.identified_crossover_rad_s)
+        if crossover > IDENTIFIED_BAND_RAD_S[0]:
+            raise ConfigError(p + "identified_crossover_rad_s",
+                              f"must lie below the identified band's lower edge {IDENTIFIED_BAND_RAD_S[0]:.4g} rad/s "
+                              f"(0.1 Hz; 0: eq. 3.4 alone), got {crossover!r}")
+        _set(self, "identified_crossover_rad_s", crossover)
         num = _coefficients(p + "lti_num", self.lti_num)
         den = _coefficients(p + "lti_den", self.lti_den)
         if den[0] == 0.0:

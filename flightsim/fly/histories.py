@@ -22,8 +22,10 @@ from maneuvers.frames import INPUT_COLUMNS, FrameTable
 SCENARIOS = ("fc1", "fc2")
 
 
-def fly_history(name: str, interrupts: tuple[type[BaseException], ...] = (KeyboardInterrupt,)) -> FrameTable:
-    """Fly scenario ``name`` (shipped or a file) on its defaults; its pilot-station frame table.
+def fly_history(name: str, interrupts: tuple[type[BaseException], ...] = (KeyboardInterrupt,),
+                overrides: dict | None = None) -> FrameTable:
+    """Fly scenario ``name`` (shipped or a file) on its defaults (with ``overrides``, as
+    ``load_scenario`` takes them, e.g. ``{"seed": 3}``); its pilot-station frame table.
 
     A flight that stops early is an error; an exception of ``interrupts`` is re-raised."""
     from cueing.presets import load_config
@@ -31,7 +33,7 @@ def fly_history(name: str, interrupts: tuple[type[BaseException], ...] = (Keyboa
     from flightsim.fly.loop import Flight
     from flightsim.fly.scenario import load_scenario
 
-    sc = load_scenario(name)
+    sc = load_scenario(name, overrides)
     parts = []
     rec = Flight(sc, [load_config(sc.cueing.config, sc.cueing.set)]).run(
         [lambda b: parts.append(np.column_stack([b.t_s, b.station]))], interrupts=interrupts)

@@ -8,7 +8,8 @@ fdm_hz/cueing_hz JSBSim steps and take the tanker's states of its steps due by
 t_k+1 (it flies ahead in a process of its own, ``flightsim.fly.tanker.TankerAhead``).
 
 The cueing core and its plant (which feed back on each other every frame) run
-through ``cueing.batch.run_closed_loop_chunk``, the row code a replay runs, so
+through ``cueing.aot.run_closed_loop_chunk``, the row code a replay runs (the
+drivers compiled at install, else numba's JIT: the same bits), so
 replaying the recorded pilot-station inputs reproduces the cueing outputs
 exactly. Nothing flows back from the motion base to the aircraft (the scripted
 pilot feels no motion), so the core runs once per ``cue_every`` frames over
@@ -38,10 +39,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cueing.batch import METRIC_NAMES, N_METRICS, closed_loop_state, run_closed_loop_chunk
+from cueing.aot import closed_loop_state, run_closed_loop_chunk
 from cueing.config import CueingConfig
 from cueing.core import compile_params
-from cueing.layout import N_OUTPUTS, OUTPUT_NAMES
+from cueing.layout import METRIC_NAMES, N_METRICS, N_OUTPUTS, OUTPUT_NAMES
 from cueing.plant import N_OUT as N_PLANT_OUT
 from cueing.plant import build_plant
 from flightsim.errors import FlightsimError

@@ -14,9 +14,11 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import matplotlib
+import numpy as np
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -45,11 +47,27 @@ def az_plot(rec: FlightRecord, path: Path, title: str) -> Path:
     a2.plot(pc["t_s"], pc["pitch_stick"], color="C0", lw=0.8, label="pitch stick (aft -)")
     a2.plot(pc["t_s"], pc["throttle"], color="C2", lw=0.8, label="throttle")
     a2.set_xlabel("time (s)")
+    a2.set_ylabel("controls (stick -1..1,\nthrottle 0..1)")
     a2.legend(fontsize=8, loc="upper right")
     for a in (a1, a2):
         a.grid(True, alpha=0.3)
     fig.suptitle(title)
     return _save(fig, path)
+
+
+def _symlog_ticks(ax, linthresh: float, largest: float) -> None:
+    """Ticks of a symlog axis labelled plainly: 0, +-linthresh, then +-10^k from 4 linthresh to ``largest``
+    (matplotlib's own put 0 and +-10 within a few points of each other inside the linear band)."""
+    from matplotlib.ticker import FixedLocator, FuncFormatter
+
+    k0 = math.ceil(math.log10(4.0 * linthresh))
+    decades = [10.0 ** k for k in range(k0, max(k0, math.ceil(math.log10(max(largest, 1.0)))) + 1)]
+    ticks = [0.0, linthresh, *decades]
+    ax.yaxis.set_major_locator(FixedLocator(sorted({-v for v in ticks if v} | set(ticks))))
+    ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:,.0f}"))
+    minor = [m * 10.0 ** k for k in range(k0 - 1, k0 + len(decades)) for m in range(2, 10)
+             if linthresh < m * 10.0 ** k < 10.0 ** (k0 + len(decades) - 1)]
+    ax.yaxis.set_minor_locator(FixedLocator(sorted([-v for v in minor] + minor)))
 
 
 def formation_plot(rec: FlightRecord, path: Path, title: str, capture_ft: float) -> Path:
@@ -65,7 +83,9 @@ def formation_plot(rec: FlightRecord, path: Path, title: str, capture_ft: float)
     for c, lab in (("dx_ft", "dx (ahead +)"), ("dy_ft", "dy (right +)"), ("dz_ft", "dz (below +)")):
         a2.plot(fe["t_s"], fe[c], lw=0.9, label=lab)
     a2.axhspan(-capture_ft, capture_ft, color="0.9", zorder=0, label=f"within {capture_ft:g} ft")
-    a2.set_yscale("symlog", linthresh=max(capture_ft, 1.0))
+    linthresh = max(capture_ft, 1.0)
+    a2.set_yscale("symlog", linthresh=linthresh)
+    _symlog_ticks(a2, linthresh, max(float(np.max(np.abs(fe[c]))) for c in ("dx_ft", "dy_ft", "dz_ft")))
     a2.set_xlabel("time (s)")
     a2.set_ylabel("formation error (ft)")
     a2.set_title("Formation error")

@@ -13,6 +13,14 @@ the flight rides on extra topics that readers of histories ignore:
 ``/aircraft/state``, ``/tanker/state``, ``/formation/error``, ``/pilot/controls``.
 ``/aircraft/pilot_station`` holds what the cueing core received (after any
 MANGEN override); replaying it reproduces the cueing outputs exactly.
+
+Every topic has a message per frame but ``/tanker/state``, which has one per
+tanker state the flight used, at the tanker's own rate (``rates.tanker_hz``,
+15 Hz: each held for 4 frames at 60 Hz), its ``t_s`` the state's own time.
+Messages are stamped ``log_time = start + t_s``, the start the scenario's
+``start_utc`` or, under ``--realtime``, the wall clock as the flight starts
+(:func:`start_ns`); every field's unit and meaning is in its schema
+(:data:`TOPIC_DOCS`, ``maneuvers.io.COLUMN_DOCS``).
 """
 
 from __future__ import annotations
@@ -25,6 +33,8 @@ import pickle
 import select
 import signal
 import struct
+import time
+from datetime import datetime, timezone
 from pathlib import Path
 
 # mcap and zstandard: the writer's imports (maneuvers.io imports them on its first MCAP), loaded
@@ -47,18 +57,104 @@ from flightsim.fly.loop import (COMMAND, INTERNAL, N_ROW, PILOT_STATION, PLANT_F
                                 _TOPIC_FIELDS, Block, signals_held)
 from flightsim.fly.scenario import Scenario, scenario_mapping
 from maneuvers.atomic import temp_path
-from maneuvers.io import FrameWriter
+from maneuvers.io import FrameWriter, describe
 
 EXTRA_TOPICS = ("/aircraft/state", "/tanker/state", "/formation/error", "/pilot/controls")
+OWN_RATE_TOPICS = ("/tanker/state",)
+"""Extra topics with a message per state of their own (at the tanker's rate), not per frame."""
+PARTIAL_SUFFIX = ".partial.mcap"
+"""An interrupted flight's recording: ``fc1.mcap`` is kept as ``fc1.partial.mcap`` (:func:`partial_path`)."""
+
+_FROM = "of the receiver from its formation point (the tanker's position plus the formation offset)"
+_POSE = {  # the fields of an aircraft's position and attitude, in both aircraft's states
+    "lat_deg": describe("deg", "geodetic latitude"),
+    "lon_deg": describe("deg", "longitude, east positive"),
+    "alt_ft": describe("ft", "altitude above sea level"),
+    "phi_deg": describe("deg", "bank angle, right wing down positive"),
+    "theta_deg": describe("deg", "pitch attitude, nose up positive"),
+    "psi_deg": describe("deg", "true heading"),
+}
+TOPIC_DOCS = {   # topic: (description, {field: description}) of the flight's extra topics
+    "/aircraft/state": ("The receiver aircraft's JSBSim state; one message per frame.", {
+        "t_s": describe("s", "the frame's own time, 0 at the first frame"),
+        **_POSE,
+        "alpha_deg": describe("deg", "angle of attack"),
+        "beta_deg": describe("deg", "sideslip angle"),
+        "ktas": describe("kt", "true airspeed"),
+        "kcas": describe("kt", "calibrated airspeed"),
+        "mach": describe("1", "Mach number"),
+        "nz_g": describe("g", "normal load factor at the pilot station, up positive: level flight 1"),
+        "hdot_fps": describe("ft/s", "climb rate"),
+        "q_dps": describe("deg/s", "body pitch rate, nose up positive"),
+        "r_dps": describe("deg/s", "body yaw rate, nose right positive"),
+        "fuel_lbs": describe("lb", "fuel on board"),
+    }),
+    "/tanker/state": ("The tanker's JSBSim state: one message per tanker state the flight used, at the tanker's "
+                      "own rate (rates.tanker_hz), t_s the state's own time.", {
+        "t_s": describe("s", "the tanker state's own time, 0 at the first frame"),
+        **_POSE,
+        "ktas": describe("kt", "true airspeed"),
+        "hdot_fps": describe("ft/s", "climb rate"),
+    }),
+    "/formation/error": ("The receiver's position and velocity relative to its formation point behind the tanker "
+                         "(the tanker carried forward to the frame's time); one message per frame.", {
+        "t_s": describe("s", "the frame's own time, 0 at the first frame"),
+        "dx_ft": describe("ft", f"distance north {_FROM}"),
+        "dy_ft": describe("ft", f"distance east {_FROM}"),
+        "dz_ft": describe("ft", f"distance down {_FROM}"),
+        "vx_fps": describe("ft/s", "receiver minus tanker velocity, north"),
+        "vy_fps": describe("ft/s", "receiver minus tanker velocity, east"),
+        "vz_fps": describe("ft/s", "receiver minus tanker velocity, down (tanker climb rate minus the receiver's)"),
+        "in_formation": describe("1", "1 while every error is within formation.capture_ft, else 0"),
+    }),
+    "/pilot/controls": ("The scripted pilot's controls and its guidance commands; one message per frame.", {
+        "t_s": describe("s", "the frame's own time, 0 at the first frame"),
+        "pitch_stick": describe("1", "pitch stick, -1..1 (JSBSim fcs/elevator-cmd-norm), pull (nose up) negative"),
+        "roll_stick": describe("1", "roll stick, -1..1 (JSBSim fcs/aileron-cmd-norm), right positive"),
+        "throttle": describe("1", "throttle, 0..1 (JSBSim fcs/throttle-cmd-norm)"),
+        "theta_cmd_deg": describe("deg", "the pilot's commanded pitch attitude (guidance), nose up positive"),
+        "phi_cmd_deg": describe("deg", "the pilot's commanded bank angle (guidance), right wing down positive"),
+        "vx_cmd_fps": describe("ft/s", "the pilot's commanded velocity relative to the tanker, north (along its track, "
+                                        "toward the formation point)"),
+    }),
+}
+
+
+def start_ns(sc: Scenario, realtime: bool) -> int:
+    """The log time of the flight's t_s = 0, ns since the Unix epoch: the wall clock now under
+    ``--realtime``, else the scenario's ``start_utc``."""
+    if realtime:
+        return time.time_ns()
+    when = datetime.fromisoformat(sc.start_utc)
+    return int(round(when.timestamp() * 1e6)) * 1000
+
+
+def partial_path(path: Path) -> Path:
+    """Where an interrupted flight keeps its recording for ``path``: ``fc1.mcap`` -> ``fc1.partial.mcap``."""
+    return path.with_name(path.name[:-len(path.suffix)] + PARTIAL_SUFFIX)
+
+
+def tanker_samples(k0: int, m: int, n_sub: int, tk_every: int, tanker_hz: float) -> tuple[np.ndarray, np.ndarray]:
+    """The frames of k0..k0+m-1 that hold a tanker state the previous frame did not (their indexes
+    in the block) and those states' own times (s): frame k holds the tanker's state after
+    i = (k n_sub) // tk_every of its steps (n_sub receiver steps a frame, tk_every a tanker step),
+    made at i / tanker_hz."""
+    k = np.arange(k0, k0 + m, dtype=np.int64)
+    state = k * n_sub // tk_every
+    at = np.flatnonzero((k == 0) | (state != (k - 1) * n_sub // tk_every))
+    return at, state[at] / tanker_hz
 FRAME_TOPICS = ("/aircraft/pilot_station", "/cueing/command", "/cueing/internal", "/plant/feedback", "/plant/truth")
 COLUMNS = ("t_s", *PILOT_STATION, *COMMAND, *INTERNAL, *PLANT_FEEDBACK, *PLANT_TRUTH)
 """The frame table's columns (their topics are FRAME_TOPICS'): a block's t_s, station, cueing outputs and
 plant outputs side by side."""
 
 
-def _metadata(sc: Scenario, cfg: CueingConfig) -> dict:
+def _metadata(sc: Scenario, cfg: CueingConfig, start: int, realtime: bool) -> dict:
+    when = datetime.fromtimestamp(start // 1000 / 1e6, timezone.utc).isoformat().replace("+00:00", "Z")
     return {"config": {"name": cfg.name, "toml": to_toml(cfg)},
-            "run": {"plant": cfg.plant.model, "dt_s": repr(1.0 / sc.rates.cueing_hz)},
+            "run": {"plant": cfg.plant.model, "dt_s": repr(1.0 / sc.rates.cueing_hz), "start_utc": when,
+                    "start_ns": str(start), "start_from": "the wall clock (--realtime)" if realtime
+                    else "the scenario's start_utc"},
             "scenario": {"name": sc.name, "toml": tomli_w.dumps(scenario_mapping(sc))}}
 
 
@@ -94,7 +190,7 @@ class Recorder:
 
     PIPE_BYTES = 1 << 20
 
-    def __init__(self, sc: Scenario, configs: list[CueingConfig], paths: list[Path]) -> None:
+    def __init__(self, sc: Scenario, configs: list[CueingConfig], paths: list[Path], realtime: bool = False) -> None:
         if len(paths) > 1:
             paths[0].parent.mkdir(exist_ok=True)
         self.paths = paths
@@ -103,10 +199,14 @@ class Recorder:
         # the files are opened here (a bad path fails before the flight), then the writer takes them over;
         # this process keeps its copies only until the writer has them and never writes to them again
         writers: list[FrameWriter] = []
+        start = start_ns(sc, realtime)
+        every = [t for t in EXTRA_TOPICS if t not in OWN_RATE_TOPICS]
         try:
             for cfg, p in zip(configs, paths):
-                writers.append(FrameWriter(p, COLUMNS, _metadata(sc, cfg), {t: _TOPIC_FIELDS[t] for t in EXTRA_TOPICS},
-                                           compiled=True))
+                writers.append(FrameWriter(p, COLUMNS, _metadata(sc, cfg, start, realtime),
+                                           {t: _TOPIC_FIELDS[t] for t in every}, compiled=True,
+                                           own_rate_topics={t: _TOPIC_FIELDS[t] for t in OWN_RATE_TOPICS},
+                                           docs=TOPIC_DOCS, start_ns=start))
                 writers[-1].flush()
         except Exception as exc:
             for wr in writers:
@@ -119,7 +219,10 @@ class Recorder:
             fcntl.fcntl(w, fcntl.F_SETPIPE_SZ, self.PIPE_BYTES)
         except OSError:
             pass                            # the system's limit is lower: the default size works too
-        self._proc = ctx.Process(target=_writer, args=(len(configs), writers, r, reply_w, (w, reply_r)),
+        rates = sc.rates
+        tanker = (int(round(rates.fdm_hz / rates.cueing_hz)), int(round(rates.fdm_hz / rates.tanker_hz)),
+                  rates.tanker_hz)
+        self._proc = ctx.Process(target=_writer, args=(len(configs), writers, r, reply_w, (w, reply_r), tanker),
                                  name="flightsim-recorder", daemon=True)
         try:
             self._proc.start()
@@ -184,16 +287,19 @@ class Recorder:
         self._send(BLOCK, block.k0, len(block.t_s), [np.ascontiguousarray(a) for a in (
             block.t_s, block.station, block.rows, block.cueing, block.plant)])
 
-    def close(self, stopped: str = "") -> list[Path]:
+    def close(self, stopped: str = "", partial: bool = False) -> list[Path]:
         """Write what is queued and commit every recording, noting the frames flown and why
-        the flight stopped early (none when fewer than two frames were flown); their paths."""
+        the flight stopped early (none when fewer than two frames were flown); their paths.
+        ``partial`` (an interrupted flight): each goes to its :func:`partial_path` instead, so
+        that a complete recording of an earlier flight is never replaced by a partial one."""
         if self._fd < 0 or (not self._proc.is_alive() and not self._replied()):
             self._close_pipe()
             return []
         if self.n < 2:
             self._send(DISCARD, 0, 0, [])
         else:
-            self._send(COMMIT, 0, 0, [pickle.dumps({"flight": {"frames": str(self.n), "stopped": stopped}})])
+            self._send(COMMIT, 0, 0, [pickle.dumps(({"flight": {"frames": str(self.n), "stopped": stopped,
+                                                                 "partial": str(partial).lower()}}, partial))])
         try:
             paths = [Path(p) for p in self._reply()]
         except BaseException:
@@ -239,8 +345,11 @@ def _answer(fd: int, kind: str, value) -> None:
         data = data[os.write(fd, data):]
 
 
-def _writer(nc: int, writers: list[FrameWriter], fd: int, reply_fd: int, flight_fds: tuple[int, ...]) -> None:
-    """The writer process: write each block to the files opened for it, commit or discard on request."""
+def _writer(nc: int, writers: list[FrameWriter], fd: int, reply_fd: int, flight_fds: tuple[int, ...],
+            tanker: tuple[int, int, float]) -> None:
+    """The writer process: write each block to the files opened for it, commit or discard on request;
+    ``tanker``: receiver steps a frame, receiver steps a tanker step, the tanker's rate (Hz)."""
+    n_sub, tk_every, tanker_hz = tanker
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     # a batch process: woken by a block, it waits for a free core rather than preempting the flight on its own
@@ -271,17 +380,21 @@ def _writer(nc: int, writers: list[FrameWriter], fd: int, reply_fd: int, flight_
                     parts.append(flat[at:at + size].reshape(shape))
                     at += size
                 t, station, rows, cueing, plant = parts
-                extra = {topic: rows[:, ROW_SLICES[topic]] for topic in EXTRA_TOPICS}
+                extra = {topic: rows[:, ROW_SLICES[topic]] for topic in EXTRA_TOPICS if topic not in OWN_RATE_TOPICS}
+                at, t_tanker = tanker_samples(k0, m, n_sub, tk_every, tanker_hz)
+                own = {"/tanker/state": (t_tanker, rows[at, ROW_SLICES["/tanker/state"]])}
                 for i, w in enumerate(writers):
                     # COLUMNS: t_s, station, cueing outputs, plant outputs
-                    w.write_rows(np.concatenate([t, station, cueing[i], plant[i]], axis=1), extra)
+                    w.write_rows(np.concatenate([t, station, cueing[i], plant[i]], axis=1), extra, own)
                 unsynced += m
             elif kind == COMMIT:
+                meta, partial = pickle.loads(payload)
+                targets = [partial_path(w.path) if partial else w.path for w in writers]
                 # a file the commit replaces keeps a second name until the flight has its reply: the
                 # replace then only drops a name, and freeing the old file's blocks is left to this process
-                old = [_second_name(w.path) for w in writers]
+                old = [_second_name(p) for p in targets]
                 try:
-                    _answer(reply_fd, "done", [str(w.commit(pickle.loads(payload))) for w in writers])
+                    _answer(reply_fd, "done", [str(w.commit(meta, to=p)) for w, p in zip(writers, targets)])
                 finally:
                     for p in old:
                         if p is not None:
@@ -301,11 +414,13 @@ def _writer(nc: int, writers: list[FrameWriter], fd: int, reply_fd: int, flight_
 
 
 def fly_recorded(flight, paths: list[Path], **run) -> tuple:
-    """Fly ``flight`` recording to ``paths`` (one per configuration): (record, files written)."""
-    recorder = Recorder(flight.sc, flight.configs, paths)
+    """Fly ``flight`` recording to ``paths`` (one per configuration): (record, files written).
+    A flight that runs to its end or stops (diverges) is recorded at ``paths``; one that is
+    interrupted, or fails, keeps what it flew at their :func:`partial_path`."""
+    recorder = Recorder(flight.sc, flight.configs, paths, realtime=run.get("realtime", False))
     try:
         rec = flight.run([recorder], **run)
     except BaseException as exc:
-        recorder.close(f"failed: {exc}")
+        recorder.close(f"failed: {exc}", partial=True)
         raise
-    return rec, recorder.close(rec.stopped)
+    return rec, recorder.close(rec.stopped, partial=rec.interrupt is not None)

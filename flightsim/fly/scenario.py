@@ -13,6 +13,7 @@ it and the file.
 from __future__ import annotations
 
 import dataclasses
+import datetime
 import math
 import tomllib
 from dataclasses import dataclass, field
@@ -23,8 +24,12 @@ from typing import Any, Literal
 from cueing.errors import ConfigError
 from cueing.typedconfig import from_mapping, merge, read_toml, to_mapping
 from flightsim.fly.guidance import PilotParams
+from maneuvers.errors import ManeuverError
+from maneuvers.generators import parse_signal
 
 BUILTIN = ("fc1", "fc2")
+START_UTC = "2000-01-01T12:00:00Z"
+"""The default start time of a flight (J2000): its recording's log times are this plus t_s."""
 
 
 def _positive(obj, section: str, *names: str) -> None:
@@ -121,13 +126,25 @@ class Scenario:
     mangen: tuple[Mangen, ...] = ()
     lat_deg: float = 45.0
     lon_deg: float = 0.0
+    start_utc: str = START_UTC     # the flight's t_s = 0 in UTC, ISO 8601 (the wall clock under --realtime)
 
     def __post_init__(self):
-        _positive(self, "scenario", "duration_s")
-        if not 0.0 <= self.settle_s < self.duration_s:
-            raise ConfigError("settle_s", f"must lie in [0, duration_s), got {self.settle_s!r}")
+        if not self.duration_s > 0:
+            raise ConfigError("duration_s", f"must be positive, got {self.duration_s!r}")
+        if not 0.0 <= self.settle_s:
+            raise ConfigError("settle_s", f"must be zero or positive, got {self.settle_s!r}")
+        if not self.settle_s < self.duration_s:
+            raise ConfigError("duration_s", f"{self.duration_s:g} s is not longer than settle_s = {self.settle_s:g} s, "
+                                            "the time the pilot holds the trim before the task starts")
         if self.duration_s > 36000.0:
             raise ConfigError("duration_s", f"{self.duration_s!r} s is over 10 hours")
+        try:
+            when = datetime.datetime.fromisoformat(self.start_utc)
+        except (TypeError, ValueError):
+            when = None
+        if when is None or when.utcoffset() is None or not 1970 <= when.year <= 2100:
+            raise ConfigError("start_utc", f"must be a UTC date and time from 1970 to 2100 with its offset, "
+                                           f"e.g. \"{START_UTC}\", got {self.start_utc!r}")
         if not -80.0 <= self.lat_deg <= 80.0:
             raise ConfigError("lat_deg", f"must lie in [-80, 80], got {self.lat_deg!r}")
         r = self.rates
@@ -139,12 +156,15 @@ class Scenario:
                                                    f"got {getattr(r, name):g} Hz")
         for sec, ac in (("receiver", self.receiver), ("tanker", self.tanker)):
             _positive(ac, sec, "ktas")
-            if not -1000.0 <= ac.alt_ft <= 60000.0:
-                raise ConfigError(f"{sec}.alt_ft", f"must lie in [-1000, 60000] ft, got {ac.alt_ft!r}")
+            if not 0.0 <= ac.alt_ft <= 60000.0:
+                raise ConfigError(f"{sec}.alt_ft", f"must lie in [0, 60000] ft above sea level, got {ac.alt_ft!r}")
         f = self.formation
         for n in ("aft_ft", "below_ft", "right_ft"):
             if abs(getattr(f, n)) > 2000.0:
                 raise ConfigError(f"formation.{n}", f"{getattr(f, n)!r} ft is no formation (|offset| <= 2000 ft)")
+        if self.tanker.alt_ft - f.below_ft < 0.0:
+            raise ConfigError("formation.below_ft", f"{f.below_ft:g} ft below the tanker at tanker.alt_ft = "
+                                                    f"{self.tanker.alt_ft:g} ft puts the formation point below sea level")
         _positive(f, "formation", "capture_ft", "lost_ft", "rendezvous_max_ft")
         if f.lost_ft <= f.capture_ft:
             raise ConfigError("formation.lost_ft", f"must exceed formation.capture_ft = {f.capture_ft:g} ft")
@@ -153,6 +173,15 @@ class Scenario:
             raise ConfigError("turbulence.severity", f"must be 0..7 (MIL-F-8785C index), got {t.severity!r}")
         if not 0.0 <= t.wind_20ft_kt <= 100.0:
             raise ConfigError("turbulence.wind_20ft_kt", f"must lie in [0, 100] kt, got {t.wind_20ft_kt!r}")
+        for i, m in enumerate(self.mangen):
+            try:
+                top = parse_signal(m.kind, dict(m.params)).top_frequency()
+            except ManeuverError:
+                continue  # a bad generator is named where the flight builds its overrides
+            if top is not None and top[1] >= 0.5 * r.cueing_hz:
+                raise ConfigError(f"mangen[{i}].{top[0]}", f"{top[1]:g} Hz is at or above the Nyquist frequency "
+                                                            f"{0.5 * r.cueing_hz:g} Hz of the rates.cueing_hz frames: "
+                                                            "it would alias")
         for n in ("pitch", "roll", "throttle"):
             getattr(self.pilot, n).check(f"pilot.{n}")
         g = self.pilot.guidance

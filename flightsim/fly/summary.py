@@ -66,10 +66,12 @@ def summarize(rec: FlightRecord, capture_ft: float) -> dict:
         sxx = d["sum_xx"] / kk - mx * mx
         syy = d["sum_yy"] / kk - my * my
         sxy = d["sum_xy"] / kk - mx * my
+        corr = float(sxy / math.sqrt(sxx * syy)) if sxx > 0 and syy > 0 else math.nan
         cues.append({
             "config": cfg.name,
-            "az_correlation": float(sxy / math.sqrt(sxx * syy)) if sxx > 0 and syy > 0 else math.nan,
-            "az_gain": float(sxy / sxx) if sxx > 0 else math.nan,
+            "corr_az": corr,
+            "az_correlation": corr,  # the earlier release's key for corr_az, kept for scripts that read it
+            "gain_az_scaled": float(cfg.heave.sc1 * sxy / sxx) if sxx > 0 else math.nan,  # flightsim.metrics
             "limit_time_frac": float(rec.limit_frames[i] / max(n, 1)),
             "max_abs_theta_cmd_deg": float(d["max_abs_theta_cmd_deg"]),
             "fault_frames": int(d["frames_fault"]),

@@ -11,7 +11,9 @@
 
 pymavlink is the project's chosen MAVLink library (a well-kept implementation of
 the common dialect's wire format, CRCs, log readers); it loads only inside
-these modules, which only the commands that need them import.
+these modules, which only the commands that need them import. It is an extra,
+not a main dependency: it installs 93 MB (every dialect, generated) and pulls
+lxml, for three commands a first flight does not use.
 """
 
 from flightsim.errors import FlightsimError
@@ -19,6 +21,7 @@ from flightsim.errors import FlightsimError
 M_PER_FT = 0.3048            # MAVLink speaks SI
 G0_MPS2 = 9.80665            # standard gravity, m/s^2 (MAVLink's mG)
 MPS_PER_KT = 1852.0 / 3600.0
+INSTALL_HINT = "pip install 'flightsim[mavlink]' (from a clone of flightsim: pip install -e '.[mavlink]')"
 
 
 def require_pymavlink(what: str) -> None:
@@ -26,4 +29,4 @@ def require_pymavlink(what: str) -> None:
     try:
         import pymavlink  # noqa: F401
     except ImportError:
-        raise FlightsimError(f"{what} needs pymavlink: pip install 'flightsim[mavlink]'") from None
+        raise FlightsimError(f"{what} needs pymavlink: {INSTALL_HINT}") from None

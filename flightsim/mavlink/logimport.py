@@ -1,8 +1,12 @@
 """A MAVLink flight log (``.tlog``, ArduPilot dataflash ``.bin``) as a frame table.
 
-Read through pymavlink (``mavutil.mavlink_connection`` on the file: its tlog
-reader checks every message's CRC, its DataFlash reader decodes the log's own
-FMT records), then per frame of an even grid at ``rate_hz``:
+Read through pymavlink: a tlog record by record (an 8-byte time, then one
+packet that pymavlink's ``MAVLink.decode`` decodes and checks by its CRC; a
+record that fails is skipped by resynchronising on the next start-of-frame
+byte), a dataflash log by its ``DFReader`` (which decodes the log's own FMT
+records). pymavlink's own messages (Python prints, and its C indexer's writes
+to file descriptors 1 and 2) are discarded: what was skipped is counted here.
+Then, per frame of an even grid at ``rate_hz``:
 
 - specific force at the pilot station, body axes x fwd, y right, z down (a
   level IMU at rest reads a_z = -g): the IMU's moved by the lever arm r (pilot
@@ -28,12 +32,17 @@ VFR_HUD.alt); attitude ATTITUDE. dataflash IMU (instance 0), ATT, ARSP
 (the one clock every message has: VFR_HUD carries no time of its own), a
 dataflash log's TimeUS.
 
-Repairs, each stated in :attr:`Imported.repairs` and bounded:
+Repairs, counted per kind and stream (:class:`Repairs`, one line per kind in
+:attr:`Imported.repairs`) and bounded:
 
 - bytes that are not whole messages (a corrupt byte fails the CRC, a cut-off
   last message) are skipped, at most ``MAX_SKIPPED_FRAC`` of the file;
 - samples that are non-finite or outside the cueing inputs' plausibility
-  envelope (``cueing.constants``) are dropped, at most ``MAX_BAD_FRAC`` of a stream;
+  envelope (``cueing.constants``), and samples whose time is more than
+  ``BACKSTEP_MAX_S`` off both the time the ``NEIGHBOURS`` samples before give
+  and the time those after give (a corrupt stamp: a tlog's time is outside the
+  packet's CRC, a dataflash log has none), are dropped, together at most
+  ``MAX_BAD_FRAC`` of a stream;
 - a step back in time of at most ``BACKSTEP_MAX_S`` (log clock jitter) is put
   back in order; samples with equal times keep the later; a larger step back
   (a clock reset, a reboot, logs joined) is an error;
@@ -52,6 +61,8 @@ import io
 import json
 import math
 import os
+import struct
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -68,8 +79,9 @@ V_MAX_FPS = math.sqrt(2.0 * QBAR_MAX_PSF / RHO0_SLUG_FT3)   # the q-bar bound as
 RATE_MAX_RAD_S = math.radians(ROLL_RATE_MAX_DPS)            # every gyro axis
 
 MAX_SKIPPED_FRAC = 0.10   # of the file's bytes that may be skipped as broken messages
-MAX_BAD_FRAC = 0.01       # of a stream's samples that may be dropped as non-finite or implausible
-BACKSTEP_MAX_S = 0.1      # a step back in time up to this is reordered
+MAX_BAD_FRAC = 0.01       # of a stream's samples that may be dropped (implausible values or times)
+BACKSTEP_MAX_S = 0.1      # a step back in time up to this is reordered; a time this far off its neighbours' is dropped
+NEIGHBOURS = 4            # samples on each side whose median predicts a sample's time
 GAP_FACTOR = 3.0          # an interval over this many median intervals is a gap
 MAX_GAP_S = 1.0           # default longest gap bridged
 RAW_IMU_SCALE = (1e-3, 1e-3)   # RAW_IMU counts: g per count, rad/s per count (ArduPilot: mG, mrad/s)
@@ -89,48 +101,140 @@ class Stream:
     v: np.ndarray
 
 
+REPAIRS = {   # kind of repair: what its count counts
+    "bytes": "bytes skipped that are not whole messages (corrupt, or cut off at the end)",
+    "values": "samples dropped as non-finite or beyond the cueing inputs' envelope",
+    "times": f"samples dropped whose time is over {BACKSTEP_MAX_S:g} s off the time their {NEIGHBOURS} neighbours "
+             f"on either side give (a corrupt time stamp)",
+    "order": f"samples out of time order by at most {BACKSTEP_MAX_S:g} s (clock jitter) put back in order",
+    "repeats": "samples with a repeated time dropped (the later kept)",
+    "gaps": "gaps bridged by linear interpolation",
+}
+
+
+@dataclass
+class Repairs:
+    """What the import repaired: per kind (:data:`REPAIRS`), per stream (``""``: the file), a count."""
+
+    counts: dict[str, dict[str, int]] = field(default_factory=dict)
+    details: dict[str, list[str]] = field(default_factory=dict)
+
+    def add(self, kind: str, source: str, n: int, detail: str = "") -> None:
+        per = self.counts.setdefault(kind, {})
+        per[source] = per.get(source, 0) + n
+        if detail:
+            self.details.setdefault(kind, []).append(detail)
+
+    def total(self, kind: str) -> int:
+        return sum(self.counts.get(kind, {}).values())
+
+    def lines(self) -> list[str]:
+        """One line per kind of repair made: its count, what it is, per stream."""
+        out = []
+        for kind, words in REPAIRS.items():
+            per = self.counts.get(kind)
+            if not per:
+                continue
+            where = self.details.get(kind) or [f"{src} {n}" for src, n in per.items() if src]
+            out.append(f"{words}: {self.total(kind)}" + (f" ({', '.join(where)})" if where else ""))
+        return out
+
+
 @dataclass
 class Imported:
-    """The frame table of a log and what was done to get it."""
+    """The frame table of a log and what was done to get it (``repairs``: one line per kind)."""
 
     table: FrameTable
     sources: dict[str, str]
     repairs: list[str] = field(default_factory=list)
     gaps: list[tuple[str, float, float]] = field(default_factory=list)   # (stream, from, to) in t_s
+    counts: dict[str, dict[str, int]] = field(default_factory=dict)     # Repairs.counts
 
 
 # ---------------------------------------------------------------- reading
 
-def _connect(path: Path):
-    from pymavlink import mavutil
+@contextlib.contextmanager
+def _silenced():
+    """pymavlink's own chatter (its Python prints and its C indexer's writes to fds 1 and 2) discarded:
+    the import reports what it skipped itself."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = [os.dup(1), os.dup(2)]
+    try:
+        with open(os.devnull, "wb") as null:
+            os.dup2(null.fileno(), 1)
+            os.dup2(null.fileno(), 2)
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+            yield
+    finally:
+        os.dup2(saved[0], 1)
+        os.dup2(saved[1], 2)
+        for fd in saved:
+            os.close(fd)
 
-    return mavutil.mavlink_connection(str(path), dialect="ardupilotmega")
+
+_MARKERS = (0xFD, 0xFE)          # MAVLink 2 and 1 start-of-frame bytes
 
 
-def _messages(path: Path):
-    """Every message of the log and the count of bytes they account for (pymavlink's output silenced)."""
-    chatter = io.StringIO()
-    msgs = []
-    used = 0
-    with contextlib.redirect_stdout(chatter), contextlib.redirect_stderr(chatter):
+def _tlog_messages(path: Path):
+    """A telemetry log's messages (each with its record's receive time as ``_timestamp``, s) and the bytes
+    they account for. A tlog is records of an 8-byte big-endian microsecond time and one MAVLink packet;
+    pymavlink decodes each packet and checks its CRC. A record that fails (a corrupt byte, a cut-off end, an
+    unknown message id) is skipped by resynchronising on the next start-of-frame byte whose record decodes."""
+    from pymavlink.dialects.v20 import ardupilotmega
+
+    data = path.read_bytes()
+    mav = ardupilotmega.MAVLink(None)
+    msgs, used, at, n = [], 0, 0, len(data)
+    while at + 8 + 8 <= n:
+        marker, plen = data[at + 8], data[at + 9]
+        if marker == 0xFD:
+            size = 12 + plen + (13 if data[at + 10] & ardupilotmega.MAVLINK_IFLAG_SIGNED else 0)
+        elif marker == 0xFE:
+            size = 8 + plen
+        else:
+            size = 0
+        m = None
+        if size and at + 8 + size <= n:
+            try:
+                m = mav.decode(bytearray(data[at + 8:at + 8 + size]))
+            except Exception:  # noqa: BLE001  pymavlink's MAVError, or struct errors of a mangled header
+                m = None
+            if isinstance(m, ardupilotmega.MAVLink_unknown):
+                m = None            # an id outside the dialect: no CRC to check it by
+        if m is None:           # resynchronise: the next start-of-frame byte, 8 bytes into a record
+            nxt = [k for k in (data.find(bytes((c,)), at + 9) for c in _MARKERS) if k >= 0]
+            at = min(nxt) - 8 if nxt else n
+            continue
+        m._timestamp = struct.unpack_from(">Q", data, at)[0] * 1e-6
+        msgs.append(m)
+        used += 8 + size
+        at += 8 + size
+    return msgs, used
+
+
+def _dataflash_messages(path: Path):
+    """A dataflash log's messages (pymavlink's DFReader, its output silenced) and the bytes they account for."""
+    from pymavlink import DFReader
+
+    msgs, used = [], 0
+    with _silenced():
         try:
-            log = _connect(path)
-        except Exception as exc:  # pymavlink raises bare exceptions on foreign files
-            raise HistoryError(path, f"not a readable MAVLink log ({exc or type(exc).__name__})") from None
-        tlog = path.suffix.lower() == ".tlog"
+            log = DFReader.DFReader_binary(str(path), zero_time_base=False)
+        except Exception:  # noqa: BLE001  DFReader raises bare exceptions on foreign or mangled files
+            raise HistoryError(path, "not a dataflash log, or badly damaged: its format (FMT) records "
+                                     "cannot be read") from None
         try:
             while True:
                 try:
                     m = log.recv_msg()
-                except Exception:  # a record pymavlink cannot decode: counted as skipped bytes
+                except Exception:  # noqa: BLE001  a record DFReader cannot decode: counted as skipped bytes
                     continue
                 if m is None:
                     break
-                kind = m.get_type()
-                if kind == "BAD_DATA":
+                if m.get_type() == "BAD_DATA":
                     continue
-                # a tlog record: its 8-byte time and the message as received; a dataflash record: its format's length
-                used += 8 + len(m.get_msgbuf()) if tlog else m.fmt.len
+                used += m.fmt.len
                 msgs.append(m)
         finally:
             with contextlib.suppress(Exception):
@@ -151,21 +255,20 @@ def _stream(source, msgs, t_of, cols, scale=1.0):
     return Stream(source, t, v * scale)
 
 
-def read_streams(path: Path, raw_imu_scale=RAW_IMU_SCALE) -> tuple[dict[str, Stream], list[str], set[str]]:
+def read_streams(path: Path, repairs: Repairs, raw_imu_scale=RAW_IMU_SCALE) -> tuple[dict[str, Stream], set[str]]:
     """The log's streams ``imu`` (ax ay az m/s^2, p q r rad/s), ``att`` (roll pitch yaw rad),
-    ``ias`` (m/s), ``alt`` (m), as found; the repairs made reading it; the message types seen."""
+    ``ias`` (m/s), ``alt`` (m), as found, and the message types seen; the bytes skipped go to ``repairs``."""
     size = os.path.getsize(path)
     if size == 0:
         raise HistoryError(path, "file is empty")
-    msgs, used = _messages(path)
+    msgs, used = (_tlog_messages if path.suffix.lower() == ".tlog" else _dataflash_messages)(path)
     seen = {m.get_type() for m in msgs}
-    repairs = []
     skipped = size - used
     if skipped > 0:
         if skipped > MAX_SKIPPED_FRAC * size:
             raise HistoryError(path, f"{skipped} of {size} bytes are not whole MAVLink messages: not a "
                                      f"{'telemetry' if path.suffix.lower() == '.tlog' else 'dataflash'} log, or badly damaged")
-        repairs.append(f"skipped {skipped} bytes that are not whole messages (corrupt, or cut off at the end)")
+        repairs.add("bytes", "", skipped)
     streams: dict[str, Stream] = {}
     if path.suffix.lower() == ".tlog":
         sysids = [m.get_srcSystem() for m in msgs if m.get_type() in ("HIGHRES_IMU", "SCALED_IMU", "RAW_IMU")]
@@ -204,7 +307,7 @@ def read_streams(path: Path, raw_imu_scale=RAW_IMU_SCALE) -> tuple[dict[str, Str
             streams["alt"] = _stream("GPS.Alt", sel, stamp, ("Alt",))
         elif sel := _pick(msgs, "BARO", "I"):
             streams["alt"] = _stream("BARO.Alt", sel, stamp, ("Alt",))
-    return streams, repairs, seen
+    return streams, seen
 
 
 # ---------------------------------------------------------------- repairs
@@ -217,19 +320,46 @@ _LIMITS = {   # per stream: |value| bound of each channel (SI)
 }
 
 
-def _clean(path: Path, name: str, s: Stream, repairs: list[str]) -> Stream:
-    """Drop implausible samples, put small steps back in order, refuse large ones (see module doc)."""
+def _time_outliers(t: np.ndarray) -> np.ndarray:
+    """Samples whose time is more than ``BACKSTEP_MAX_S`` off both the time the median of the
+    ``NEIGHBOURS`` samples before predicts and the time the median of those after predicts (each
+    median moved by its distance in median intervals): a corrupt stamp fits neither side, while the
+    samples on either side of a gap or a clock reset each fit theirs. At the ends one side is missing
+    and the other decides."""
+    k, n = NEIGHBOURS, len(t)
+    if n < 3:
+        return np.zeros(n, dtype=bool)
+    step = float(np.median(np.abs(np.diff(t))))
+    ahead = (k + 1) / 2.0 * step                    # a window's median sits this far from its sample
+    before = np.lib.stride_tricks.sliding_window_view(np.concatenate((np.full(k, -np.inf), t[:-1])), k)
+    after = np.lib.stride_tricks.sliding_window_view(np.concatenate((t[1:], np.full(k, np.inf))), k)
+    med = lambda w: np.sort(w, axis=1)[:, (k - 1) // 2:k // 2 + 1].mean(axis=1)  # noqa: E731
+    with np.errstate(invalid="ignore"):
+        off_before = np.abs(t - (med(before) + ahead))
+        off_after = np.abs(t - (med(after) - ahead))
+    return (off_before > BACKSTEP_MAX_S) & (off_after > BACKSTEP_MAX_S)
+
+
+def _clean(path: Path, name: str, s: Stream, repairs: Repairs) -> Stream:
+    """Drop implausible values and times, put small steps back in order, refuse large ones (see module doc)."""
     lim = np.array(_LIMITS[name])
     ok = np.isfinite(s.t) & np.all(np.isfinite(s.v) & (np.abs(s.v) <= lim), axis=1)
     if name == "ias":
         ok &= s.v[:, 0] >= 0.0
-    bad = int((~ok).sum())
-    if bad:
-        if bad > MAX_BAD_FRAC * len(s.t):
-            raise HistoryError(path, f"{s.source}: {bad} of {len(s.t)} samples are non-finite or implausible "
-                                     f"(more than {MAX_BAD_FRAC:.0%}): the log is damaged")
-        repairs.append(f"{s.source}: dropped {bad} non-finite or implausible sample{'s' if bad > 1 else ''}")
-        s = Stream(s.source, s.t[ok], s.v[ok])
+    n_values = int((~ok).sum())
+    late = _time_outliers(s.t[ok])
+    n_times = int(late.sum())
+    if n_values + n_times > MAX_BAD_FRAC * len(s.t):
+        raise HistoryError(path, f"{s.source}: {n_values} of {len(s.t)} samples are non-finite or implausible and "
+                                 f"{n_times} have implausible times (more than {MAX_BAD_FRAC:.0%} together): "
+                                 f"the log is damaged")
+    if n_values:
+        repairs.add("values", s.source, n_values)
+    if n_times:
+        repairs.add("times", s.source, n_times)
+    if n_values or n_times:
+        keep = np.flatnonzero(ok)[~late]
+        s = Stream(s.source, s.t[keep], s.v[keep])
     dt = np.diff(s.t)
     back = np.flatnonzero(dt < 0.0)
     if back.size:
@@ -240,14 +370,13 @@ def _clean(path: Path, name: str, s: Stream, repairs: list[str]) -> Stream:
                                      f"or joined logs; cut the log there")
         order = np.argsort(s.t, kind="stable")
         s = Stream(s.source, s.t[order], s.v[order])
-        repairs.append(f"{s.source}: {back.size} sample{'s' if back.size > 1 else ''} out of time order "
-                       f"(by at most {-dt[worst]:.3f} s) put back in order")
+        repairs.add("order", s.source, int(back.size))
     same = np.flatnonzero(np.diff(s.t) == 0.0)
     if same.size:
         keep = np.ones(len(s.t), dtype=bool)
         keep[same] = False   # of equal times keep the later
         s = Stream(s.source, s.t[keep], s.v[keep])
-        repairs.append(f"{s.source}: {same.size} sample{'s' if same.size > 1 else ''} with a repeated time dropped")
+        repairs.add("repeats", s.source, int(same.size))
     if len(s.t) < 2:
         raise HistoryError(path, f"{s.source}: fewer than two usable samples")
     return s
@@ -300,7 +429,8 @@ def import_log(path: str | os.PathLike, rate_hz: float = 60.0, lever_arm_ft=(0.0
         raise HistoryError(path, "file not found")
     if path.is_dir():
         raise HistoryError(path, "is a folder, not a log")
-    streams, repairs, seen = read_streams(path, raw_imu_scale)
+    repairs = Repairs()
+    streams, seen = read_streams(path, repairs, raw_imu_scale)
     found = ", ".join(sorted(seen)) or "no messages"
     if "imu" not in streams:
         want = "HIGHRES_IMU, SCALED_IMU or RAW_IMU" if path.suffix.lower() == ".tlog" else "IMU"
@@ -350,15 +480,15 @@ def import_log(path: str | os.PathLike, rate_hz: float = 60.0, lever_arm_ft=(0.0
         if k in streams:
             sources[k] = streams[k].source
     for s, a, b in gaps:
-        repairs.append(f"{s}: gap of {b - a:.3f} s at t_s {a:.3f} bridged by linear interpolation")
+        repairs.add("gaps", s, 1, f"{s} {b - a:.3f} s at t_s {a:.3f}")
     meta = {IMPORT_RECORD: {"log": path.name, "rate_hz": repr(float(rate_hz)),
                             "lever_arm_ft": ",".join(repr(float(x)) for x in lever_arm_ft),
                             "log_start_s": repr(float(t0)), "sources": json.dumps(sources),
-                            "repairs": json.dumps(repairs)}}
+                            "repairs": json.dumps(repairs.lines())}}
     table = FrameTable(cols, meta)
     assert table.names[:len(INPUT_COLUMNS)] == INPUT_COLUMNS
     check_plausible(path, table)
-    return Imported(table, sources, repairs, gaps)
+    return Imported(table, sources, repairs.lines(), gaps, repairs.counts)
 
 
 def check_plausible(path: Path, table: FrameTable) -> None:

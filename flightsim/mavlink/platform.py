@@ -103,9 +103,11 @@ def check_url(url: str, kinds: tuple[str, ...], what: str) -> None:
     """``kind:HOST:PORT`` with a kind of ``kinds`` and a port 1..65535."""
     kind, _, rest = url.partition(":")
     host, _, port = rest.rpartition(":")
-    if kind not in kinds or not host or not port.isdigit() or not 0 < int(port) < 65536:
+    if kind not in kinds or not host or not port.isdigit():
         raise FlightsimError(f"{what} {url!r}: write {' or '.join(k + ':HOST:PORT' for k in kinds)}, e.g. "
                              f"{kinds[0]}:127.0.0.1:14600")
+    if not 0 < int(port) < 65536:
+        raise FlightsimError(f"{what} {url!r}: port {port} is outside 1 to 65535 (a UDP port number)")
 
 
 def _wait_readable(conn, timeout_s: float) -> None:

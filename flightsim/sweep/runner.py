@@ -74,17 +74,23 @@ def load_sources(spec: SweepSpec) -> dict[str, Loaded]:
             condition = about.get("flight_condition", "")
             note = f"recorded by {about['recorded']}" if "recorded" in about else ""
         else:
-            table, condition, note = _fly(s.spec), s.spec, "flown once by the scripted pilot"
+            from maneuvers import histories
+
+            seed = "its own seed" if s.seed is None else f"seed {s.seed}"
+            # a shipped scenario's flight condition is its shipped history's (fc1: I)
+            condition = histories.HISTORIES.get(s.spec, {}).get("flight_condition", s.spec)
+            table, note = _fly(s.spec, s.seed), f"flown once by the scripted pilot ({seed})"
         out[s.label] = Loaded(s.label, {c: table[c] for c in INPUT_COLUMNS}, table.dt_s, condition, note)
     return out
 
 
-def _fly(name: str):
-    """The pilot-station inputs of scenario ``name`` flown once (the scripted pilot does not feel the motion)."""
+def _fly(name: str, seed: int | None = None):
+    """The pilot-station inputs of scenario ``name`` flown once, at ``seed`` (turbulence, pilot remnant,
+    sensor noise) or its own (the scripted pilot does not feel the motion)."""
     from flightsim.cli import Stopped
     from flightsim.fly.histories import fly_history
 
-    return fly_history(name, interrupts=(KeyboardInterrupt, Stopped))
+    return fly_history(name, interrupts=(KeyboardInterrupt, Stopped), overrides=None if seed is None else {"seed": seed})
 
 
 def columns(spec: SweepSpec) -> tuple[list[str], list[str]]:
@@ -105,6 +111,7 @@ def plan(spec: SweepSpec, sources: dict[str, Loaded], done: set, block: int | No
     config_col = "preset" if spec.thesis else "config"
     tasks, cases = [], {}
     index = 0
+    plotted = {}  # condition -> the source whose cases are plotted (the first of that condition)
     labels = [[a.label(i) for i in range(len(a.values))] for a in spec.axes]  # each value formatted once
     names = [a.name for a in spec.axes]
     for g in spec.groups:
@@ -120,9 +127,10 @@ def plan(spec: SweepSpec, sources: dict[str, Loaded], done: set, block: int | No
                 if (src.label, cfg) + point_labels not in done:
                     todo.append(Case(index, cfg, [(a.name, a.values[i]) for a, i in zip(spec.axes, point)]))
                 index += 1
+        draw = plots and plotted.setdefault(src.condition, src.label) == src.label
         for k in range(0, len(todo), size):
             tasks.append(Task(len(tasks), src.label, src.inputs, src.dt_s, todo[k:k + size], spec.settings,
-                              spec.plant, spec.metrics, plots))
+                              spec.plant, spec.metrics, draw))
     return tasks, cases
 
 
@@ -164,6 +172,10 @@ def run_sweep(spec: SweepSpec, out: Path, resume: bool = False, scheduler: str |
             advance(len(res.results))
     free_buffers()
     outcome.files = results.finish("case")
+    if spec.thesis:
+        from flightsim.sweep.validation import write_validation
+
+        outcome.files.append(write_validation(out, spec.metrics))
     if report and spec.thesis:
         _redo_plots(spec, sources, outcome.plots)
     if report:

@@ -4,6 +4,8 @@ A spec is a TOML file::
 
     histories = ["fc1", "my_flight.mcap"]     # shipped names or .csv/.mcap files
     scenarios = ["fc2"]                      # formation flights, flown once each
+    seeds = [1, 2, 3]                        # each scenario flown at each seed (default: the scenario's own)
+    ratings = true                           # thesis presets: the pilot's ratings, validation.csv
     configs = ["fc1/af1-1", "my.toml"]         # presets or TOML files (default: final)
     set = ["schedule.enabled=false"]         # fixed overrides applied to every case
     plant = "rigid-beam"                     # default: each configuration's own
@@ -18,6 +20,7 @@ A spec is a TOML file::
     [[group]]                                # optional: a source with its own configurations
     history = "fc2"
     configs = ["fc2/af1-3"]
+    # seeds = [1, 2]                         # a scenario group's own seeds
 
 The cases are every source x configuration (plus every group's) x grid point,
 numbered in that order; a case's key is (source, configuration, grid values).
@@ -37,8 +40,15 @@ from typing import Any
 from flightsim.errors import FlightsimError
 
 PLANTS = ("rigid-beam", "identified", "lti")  # cueing.plant.config.PLANT_MODELS; a test checks
-TOP_KEYS = ("name", "histories", "scenarios", "configs", "set", "plant", "metrics", "block_configs", "grid", "group")
-GROUP_KEYS = ("history", "scenario", "configs")
+TOP_KEYS = ("name", "histories", "scenarios", "seeds", "configs", "set", "plant", "metrics", "block_configs", "ratings",
+            "rank", "constraints", "grid", "group")
+GROUP_KEYS = ("history", "scenario", "seeds", "configs")
+RANK_METRIC = "perceived_err_rms"
+"""The default ranking's metric (report.html, lower is better)."""
+RANK_CONSTRAINTS = ("limit_time_frac<=0.01",)
+"""The default ranking's constraints: a case at a clamp or stop beyond 1 % of its frames ranks after every
+case that meets them (``constraints = []`` in a spec drops them)."""
+VALIDATION_SEEDS = (1, 2, 3)
 RANGE_KEYS = ("from", "to", "steps", "scale")
 MAX_CASES = 10_000_000
 
@@ -56,14 +66,17 @@ class Axis:
 
 @dataclass(frozen=True)
 class Source:
-    """A history (shipped name or file) or a scenario flown once."""
+    """A history (shipped name or file) or a scenario flown once (at ``seed``, or its own seed when None)."""
 
     kind: str  # "history" or "scenario"
     spec: str
+    seed: int | None = None
 
     @property
     def label(self) -> str:
-        return self.spec if self.kind == "history" else f"scenario:{self.spec}"
+        if self.kind == "history":
+            return self.spec
+        return f"scenario:{self.spec}" + ("" if self.seed is None else f":seed={self.seed}")
 
 
 @dataclass(frozen=True)
@@ -83,8 +96,10 @@ class SweepSpec:
     plant: str | None = None
     metrics: tuple[str, ...] = ()
     block_configs: int | None = None
-    thesis: bool = False  # the built-in thesis sweep: rows carry the pilot's ratings
+    thesis: bool = False  # rows carry the pilot's ratings (the thesis sweeps, or ratings = true)
     origin: str = "spec"
+    rank: str = RANK_METRIC
+    constraints: tuple[str, ...] = RANK_CONSTRAINTS
 
     @property
     def n_points(self) -> int:
@@ -187,6 +202,18 @@ def _grid_axes(w: _Where, grid: Any, prefix: str = "") -> list[Axis]:
     return axes
 
 
+def _seeds(w: _Where, fld: str, value: Any) -> tuple:
+    """A list of seeds (whole numbers >= 0, none repeated); (None,) when not given: the scenario's own."""
+    if value is None:
+        return (None,)
+    if not isinstance(value, list) or not value or not all(
+            isinstance(v, int) and not isinstance(v, bool) and v >= 0 for v in value):
+        raise w.error(fld, f"expected a list of whole numbers >= 0, got {value!r}")
+    if len(set(value)) != len(value):
+        raise w.error(fld, "a seed repeats")
+    return tuple(value)
+
+
 def _source(w: _Where, fld: str, kind: str, spec: str) -> Source:
     if kind == "history":
         from maneuvers import histories
@@ -214,10 +241,13 @@ def parse_spec(data: dict[str, Any], origin: str) -> SweepSpec:
     if not isinstance(name, str) or not name.strip():
         raise w.error("name", f"expected a non-empty string, got {name!r}")
     configs = _strings(w, "configs", data.get("configs", ["final"]))
+    seeds = _seeds(w, "seeds", data.get("seeds"))
     groups = []
     for kind, key in (("history", "histories"), ("scenario", "scenarios")):
         for i, s in enumerate(_strings(w, key, data.get(key, []))):
-            groups.append(Group(_source(w, f"{key}[{i}]", kind, s), configs))
+            src = _source(w, f"{key}[{i}]", kind, s)
+            for seed in (seeds if kind == "scenario" else (None,)):
+                groups.append(Group(Source(kind, s, seed), configs))
     extra = data.get("group", [])
     if not isinstance(extra, list) or not all(isinstance(g, dict) for g in extra):
         raise w.error("group", "expected an array of tables ([[group]])")
@@ -229,7 +259,12 @@ def parse_spec(data: dict[str, Any], origin: str) -> SweepSpec:
         if len(kinds) != 1 or not isinstance(g[kinds[0]], str):
             raise w.error(f"group[{i}]", "needs exactly one of history = \"...\" or scenario = \"...\"")
         src = _source(w, f"group[{i}].{kinds[0]}", kinds[0], g[kinds[0]])
-        groups.append(Group(src, _strings(w, f"group[{i}].configs", g.get("configs", ["final"]))))
+        group_seeds = _seeds(w, f"group[{i}].seeds", g.get("seeds"))
+        if group_seeds != (None,) and src.kind != "scenario":
+            raise w.error(f"group[{i}].seeds", "a history is recorded once: seeds go with a scenario")
+        for seed in (group_seeds if src.kind == "scenario" else (None,)):
+            groups.append(Group(Source(src.kind, src.spec, seed),
+                                _strings(w, f"group[{i}].configs", g.get("configs", ["final"]))))
     if not groups:
         raise w.error("histories", "no history or scenario to run (give histories, scenarios or [[group]])")
     settings = _strings(w, "set", data.get("set", [])) if data.get("set") else ()
@@ -244,7 +279,29 @@ def parse_spec(data: dict[str, Any], origin: str) -> SweepSpec:
     if block is not None and (isinstance(block, bool) or not isinstance(block, int) or block < 1):
         raise w.error("block_configs", f"expected a whole number of at least 1, got {block!r}")
     axes = tuple(_grid_axes(w, data.get("grid", {}), ""))
-    spec = SweepSpec(name.strip(), tuple(groups), axes, settings, plant, metrics, block, origin=origin)
+    rated = data.get("ratings", False)
+    if not isinstance(rated, bool):
+        raise w.error("ratings", f"expected true or false, got {rated!r}")
+    from flightsim.tune import NUMERIC_METRICS, parse_constraint
+
+    numeric = [m for m in metrics if m in NUMERIC_METRICS]
+    rank = data.get("rank", RANK_METRIC if RANK_METRIC in metrics or not numeric else numeric[0])
+    if rank not in numeric:
+        raise w.error("rank", f"expected a numeric metric of this sweep's metrics, got {rank!r}")
+    if "constraints" in data:
+        constraints = _strings(w, "constraints", data["constraints"]) if data["constraints"] else ()
+    else:  # the default constraints on the metrics this sweep computes
+        constraints = tuple(c for c in RANK_CONSTRAINTS if parse_constraint(c).metric in metrics)
+
+    for c in constraints:
+        try:
+            parsed = parse_constraint(c)
+        except FlightsimError as exc:
+            raise w.error("constraints", str(exc).replace("--constraint ", "")) from None
+        if parsed.metric not in metrics:
+            raise w.error("constraints", f"{c!r}: metric {parsed.metric!r} is not among this sweep's metrics")
+    spec = SweepSpec(name.strip(), tuple(groups), axes, settings, plant, metrics, block, thesis=rated, origin=origin,
+                     rank=rank, constraints=constraints)
     if spec.n_cases > MAX_CASES:
         raise w.error("grid", f"{spec.n_cases} cases is more than {MAX_CASES:,}")
     check_configs(spec, w)
@@ -288,12 +345,22 @@ def load_spec(path: str | Path) -> SweepSpec:
     return parse_spec(data, str(path))
 
 
-def thesis_spec() -> SweepSpec:
-    """The built-in thesis sweep: the 22 presets of Tables 5.1-5.6, each on its flight condition's history."""
-    from cueing.presets import preset_names
+BUILTIN_SWEEPS = ("thesis", "validation")
 
-    groups = tuple(Group(Source("history", fc), tuple(n for n in preset_names() if n.startswith(f"{fc}/")))
-                   for fc in ("fc1", "fc2"))
+
+def thesis_spec(name: str = "thesis") -> SweepSpec:
+    """A built-in sweep of the 22 presets of Tables 5.1-5.6, each on its own flight condition:
+    ``thesis`` on the shipped histories (one recorded flight each), ``validation`` on fc1 and fc2
+    flown at each of ``VALIDATION_SEEDS`` (turbulence, pilot remnant and sensor noise)."""
+    from cueing.presets import preset_names
     from flightsim.metrics import METRIC_NAMES
 
-    return SweepSpec("thesis", groups, metrics=tuple(METRIC_NAMES), thesis=True, origin="thesis")
+    def presets(fc):
+        return tuple(n for n in preset_names() if n.startswith(f"{fc}/"))
+
+    if name == "validation":
+        groups = tuple(Group(Source("scenario", fc, seed), presets(fc)) for fc in ("fc1", "fc2")
+                       for seed in VALIDATION_SEEDS)
+    else:
+        groups = tuple(Group(Source("history", fc), presets(fc)) for fc in ("fc1", "fc2"))
+    return SweepSpec(name, groups, metrics=tuple(METRIC_NAMES), thesis=True, origin=name)

@@ -132,17 +132,28 @@ def _say(message: str) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point: run the app; user errors are one line and exit 2, signals one line and 128 + N."""
+    try:
+        return _main(argv)
+    except Stopped as exc:  # the instant between the handlers' set-up or tear-down and the run's own try
+        _say("interrupted" if exc.signum == signal.SIGINT else "terminated")
+        return EXIT_SIGNAL_BASE + exc.signum
+
+
+def _main(argv: list[str] | None) -> int:
     for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS"):
         os.environ.setdefault(var, "1")  # small matrices: threading costs far more than it gains
     handlers = {}
     _received.clear()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        if signal.getsignal(sig) is not signal.SIG_IGN:  # keep an inherited "ignore" (nohup, &)
-            try:
-                handlers[sig] = signal.signal(sig, _on_signal)
-            except ValueError:  # not the main thread: leave signals alone
-                break
     try:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            old = signal.getsignal(sig)
+            if old is not signal.SIG_IGN:  # keep an inherited "ignore" (nohup, &)
+                handlers[sig] = old  # noted first: a signal at once still finds it put back
+                try:
+                    signal.signal(sig, _on_signal)
+                except ValueError:  # not the main thread: leave signals alone
+                    del handlers[sig]
+                    break
         return _run(argv)
     except (Stopped, KeyboardInterrupt) as exc:
         from maneuvers.atomic import discard_open

@@ -175,3 +175,23 @@ def test_a_signal_between_a_temporary_and_its_writer_leaves_nothing(tmp_path, lo
     out_dir.mkdir()
     assert main(["replay", str(long_history), "--out", str(out_dir / f"run{suffix}")]) == 128 + signal.SIGINT
     assert list(out_dir.iterdir()) == []
+
+
+def test_a_signal_the_instant_the_handlers_are_in_place_is_one_line_and_130(monkeypatch, capsys):
+    """The signal of the first test at its earliest, made certain: it lands on the bytecode right after
+    the handler is installed (under load the process can be descheduled there), before any command."""
+    from flightsim import cli
+
+    install = signal.signal
+
+    def install_then_interrupt(sig, handler):
+        old = install(sig, handler)
+        if sig == signal.SIGTERM and handler is cli._on_signal:
+            os.kill(os.getpid(), signal.SIGINT)
+        return old
+
+    before = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+    monkeypatch.setattr(signal, "signal", install_then_interrupt)
+    assert cli.main(["presets"]) == 128 + signal.SIGINT
+    assert capsys.readouterr().err.splitlines() == ["flightsim: interrupted"]
+    assert {sig: signal.getsignal(sig) for sig in before} == before  # a library caller's handlers put back

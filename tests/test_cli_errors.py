@@ -217,7 +217,7 @@ def test_each_command_imports_only_what_it_needs(tmp_path, args, absent):
 
 def test_a_run_failing_midway_into_a_new_folder_leaves_no_folder(tmp_path):
     """An uneven frame in a late chunk is found while the outputs are being written: they and the folder go."""
-    from flightsim.cli_replay import run_replay
+    from flightsim.cli.replay import run_replay
     from maneuvers.errors import HistoryError
 
     t = np.arange(600) / 60.0

@@ -14,7 +14,7 @@ import pytest
 from cueing.config import SafetyConfig
 from cueing.constants import ACCEL_JUMP_MAX_FPS2, ACCEL_MAX_FPS2, G_FPS2, QBAR_MAX_PSF
 from flightsim.cli import main
-from flightsim.cli_maneuver import InputEnvelope, check_overrides
+from flightsim.cli.common import InputEnvelope, check_overrides
 from flightsim.errors import FlightsimError
 from maneuvers.frames import level_flight
 from maneuvers.generators import Override, Sine, Step
@@ -195,7 +195,7 @@ def test_a_port_outside_the_udp_range_says_so():
 
 
 def test_the_platform_says_how_to_stop_it_when_ctrl_c_is_ignored():
-    from flightsim.cli_platform import _how_to_stop
+    from flightsim.cli.platform import _how_to_stop
 
     old = signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:

@@ -12,7 +12,9 @@ from pathlib import Path
 
 import pytest
 
-from flightsim.cli import _user_path, check_output, main
+from flightsim.cli import main
+from flightsim.cli.app import _user_path
+from flightsim.cli.common import check_output
 from flightsim.errors import FlightsimError
 from maneuvers.atomic import TMP_MARK, temp_path
 
@@ -72,7 +74,7 @@ CASES = [
     (["schedule", "--out", "{}/k.toml"], "--out", "flightsim.schedule.Schedule"),
     (["schedule", "--plot", "{}/k.png"], "--plot", "flightsim.schedule.Schedule"),
     (["omct", "--out", "{}/omct"], "--out", "flightsim.omct.run_omct"),
-    (["maneuver", "step", "-p", "amplitude=1", "--out", "{}/m.csv"], "--out", "flightsim.cli_maneuver.build"),
+    (["maneuver", "step", "-p", "amplitude=1", "--out", "{}/m.csv"], "--out", "flightsim.cli.maneuver.build"),
     (["import", "no-such.tlog", "--out", "{}/h.csv"], "--out", "flightsim.mavlink.require_pymavlink"),
 ]
 

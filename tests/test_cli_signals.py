@@ -161,7 +161,8 @@ def test_a_signal_between_a_temporary_and_its_writer_leaves_nothing(tmp_path, lo
     it has entered its try (a window no subprocess timing hits reliably): the run still ends with
     nothing written."""
     import maneuvers.io as io_mod
-    from flightsim.cli import Stopped, main
+    from flightsim.cli import main
+    from flightsim.interrupts import Stopped
     from maneuvers.atomic import AtomicFile
 
     class SignalledAfterCreating(AtomicFile):

@@ -232,8 +232,8 @@ def test_command_line_defaults_are_the_modules_constants():
     import inspect
 
     from flightsim import sysid
-    from flightsim.cli_design import design_cmd
-    from flightsim.cli_sysid import _band, sysid_cmd
+    from flightsim.cli.design import design_cmd
+    from flightsim.cli.sysid import _band, sysid_cmd
 
     p = inspect.signature(design_cmd).parameters
     assert (p["zeta"].default, p["pi_zero"].default) == (D.THESIS_ZETA, D.THESIS_PI_ZERO)

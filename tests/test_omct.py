@@ -84,7 +84,7 @@ def test_tilt_off_gives_no_response():
 
 
 def test_cli_help_lists_the_tests():
-    from flightsim import cli_omct
+    from flightsim.cli import omct as cli_omct
 
     assert cli_omct.TESTS_HELP == ", ".join(O.TEST_NAMES)
 

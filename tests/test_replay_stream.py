@@ -17,7 +17,7 @@ from cueing.core import compile_params
 from cueing.layout import N_OUTPUTS, OUTPUT_NAMES
 from cueing.plant import build_plant
 from cueing.presets import load_config
-from flightsim.cli_replay import run_replay
+from flightsim.cli.replay import run_replay
 from flightsim.plots import PlotTraces
 from flightsim.replay import FEEDBACK_OUT, replay
 from maneuvers.errors import HistoryError

@@ -10,7 +10,7 @@ import pytest
 
 from cueing.presets import load_config
 from flightsim.cli import main
-from flightsim.cli_replay import load_configs
+from flightsim.inputs import load_configs
 from flightsim.errors import FlightsimError
 from flightsim.schedule import Schedule
 

@@ -18,7 +18,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from flightsim.cli import main, stop_received
+from flightsim.cli import main
+from flightsim.interrupts import stop_received
 from flightsim.errors import FlightsimError
 from flightsim.sweep.runner import load_sources, plan, run_sweep
 from flightsim.sweep.spec import PLANTS, load_spec, parse_spec

@@ -19,7 +19,7 @@ from cueing.plant import PLANT_MODELS, build_plant
 from cueing.presets import load_config
 from flightsim import sysid
 from flightsim.cli import main
-from flightsim.cli_sysid import MODELS
+from flightsim.cli.sysid import MODELS
 from flightsim.errors import FlightsimError
 
 RATE_HZ = 500.0

@@ -5,7 +5,7 @@ import json
 import pytest
 
 from flightsim.cli import main
-from flightsim.cli_trim import SWEEP_ALT_FT, SWEEP_KTAS
+from flightsim.cli.trim import SWEEP_ALT_FT, SWEEP_KTAS
 
 
 def run(capsys, *args):

@@ -30,9 +30,7 @@ of fuel, or the formation is lost (see ``Formation``).
 
 from __future__ import annotations
 
-import contextlib
 import math
-import signal
 import struct
 import time
 from dataclasses import dataclass
@@ -45,6 +43,7 @@ from cueing.core import compile_params
 from cueing.layout import METRIC_NAMES, N_METRICS, N_OUTPUTS, OUTPUT_NAMES
 from cueing.plant import N_OUT as N_PLANT_OUT
 from cueing.plant import build_plant
+from flightsim.interrupts import held
 from flightsim.errors import FlightsimError
 from flightsim.fdm import FDM, KTS_TO_FPS
 from flightsim.fly.frame import (CAPTURE, DEPARTED, DT, ERR, FUEL_RESERVE_LBS, GROUND, H0, INSIDE, LAT0,
@@ -107,24 +106,6 @@ _INSIDE = _FE + FORMATION_ERROR.index("in_formation")
 _PC = ROW_SLICES["/pilot/controls"].start + PILOT_CONTROLS.index("pitch_stick")
 _AZ, _QBAR = PILOT_STATION.index("az_fps2"), PILOT_STATION.index("qbar_psf")
 _HELD = OUTPUT_NAMES.index("input_held")
-
-
-_INTERRUPTS = {signal.SIGINT, signal.SIGTERM}
-
-
-@contextlib.contextmanager
-def signals_held():
-    """SIGINT and SIGTERM held back inside the block, delivered at its end: an interrupt lands
-    before or after what the block does (a step of the plant, a block handed on), never inside."""
-    held = None
-    try:
-        held = signal.pthread_sigmask(signal.SIG_BLOCK, _INTERRUPTS)
-        yield
-    finally:
-        if held is None:
-            signal.pthread_sigmask(signal.SIG_UNBLOCK, _INTERRUPTS)
-        else:
-            signal.pthread_sigmask(signal.SIG_SETMASK, held)
 
 
 def _why(status: int, x: np.ndarray, fs: np.ndarray, t_s: float) -> str:
@@ -457,7 +438,7 @@ class Flight:
             u = U[j0:j]
             oc, fc = (o_c, f_c) if j - j0 == cue_every else (np.empty((nc, j - j0, N_OUTPUTS)),
                                                              np.empty((nc, j - j0, N_PLANT_OUT)))
-            with signals_held():                # an interrupt after the step would have the last flush redo it
+            with held():                # an interrupt after the step would have the last flush redo it
                 if mangen is not None:
                     mangen.apply(t_b[j0:j], u)
                 step(P, PP, S, PS, Y, u, oc, fc, M, k0 + j0)
@@ -467,7 +448,7 @@ class Flight:
         def flush(j: int) -> None:
             """The block's first j frames to the observers (each gets it once, however an interrupt falls)."""
             nonlocal k0, cued
-            with signals_held():
+            with held():
                 cue(j)
                 if j:
                     block = Block(k0, t_b[:j], U[:j], rows[:j], O[:, :j], F[:, :j])

@@ -31,7 +31,6 @@ import multiprocessing
 import os
 import pickle
 import select
-import signal
 import struct
 import time
 from datetime import datetime, timezone
@@ -51,10 +50,11 @@ import maneuvers.io_compiled  # noqa: F401  (the writer's compiled message layou
 from cueing.config import CueingConfig
 from cueing.layout import N_OUTPUTS
 from cueing.plant import N_OUT as N_PLANT_OUT
+from flightsim import interrupts
 from flightsim.configio import to_toml
 from flightsim.errors import FlightsimError
 from flightsim.fly.loop import (COMMAND, INTERNAL, N_ROW, PILOT_STATION, PLANT_FEEDBACK, PLANT_TRUTH, ROW_SLICES,
-                                _TOPIC_FIELDS, Block, signals_held)
+                                _TOPIC_FIELDS, Block)
 from flightsim.fly.scenario import Scenario, scenario_mapping
 from maneuvers.atomic import temp_path
 from maneuvers.io import FrameWriter, describe
@@ -179,7 +179,7 @@ class Recorder:
     a writer process forked with them, block by block while the flight flies on (the
     JSON formatting holds the GIL, so a thread would take its time from the flight's).
     A block goes to it as its raw float64 arrays down a pipe (no pickling, no feeder
-    thread), written whole with SIGINT and SIGTERM held back (``signals_held``) so an
+    thread), written whole with SIGINT and SIGTERM held back (``flightsim.interrupts.held``) so an
     interrupt never leaves half a block in it; the pipe holds at most ``PIPE_BYTES``
     (then the flight waits for the writer). The writer's one reply (the files committed,
     or its error) comes down a second pipe; after it the writer removes the second name
@@ -264,7 +264,7 @@ class Recorder:
     def _send(self, kind: int, k0: int, m: int, payload: list) -> None:
         """One message to the writer, written whole (an interrupt lands before or after it, never inside)."""
         try:
-            with signals_held():
+            with interrupts.held():
                 parts = [memoryview(p).cast("B") for p in payload]
                 parts.insert(0, memoryview(_HEAD.pack(kind, k0, m, sum(p.nbytes for p in parts))))
                 while parts:                # gathered by the kernel (no joined copy); rarely in more than one go
@@ -350,8 +350,7 @@ def _writer(nc: int, writers: list[FrameWriter], fd: int, reply_fd: int, flight_
     """The writer process: write each block to the files opened for it, commit or discard on request;
     ``tanker``: receiver steps a frame, receiver steps a tanker step, the tanker's rate (Hz)."""
     n_sub, tk_every, tanker_hz = tanker
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    interrupts.ignore()
     # a batch process: woken by a block, it waits for a free core rather than preempting the flight on its own
     with contextlib.suppress(OSError, AttributeError):
         os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))

@@ -27,6 +27,7 @@ import signal
 import struct
 import weakref
 
+from flightsim import interrupts
 from flightsim.errors import FlightsimError
 from flightsim.fdm import FDM, KTS_TO_FPS
 
@@ -138,28 +139,26 @@ class TankerAhead:
         gets = [tanker.fdm.node(p).get_double_value for p in reads]
         self.first = [get() for get in gets]
         fds: list[int] = []
-        held = signal.pthread_sigmask(signal.SIG_BLOCK, _INTERRUPTS)     # until the child ignores them
         try:
-            fds += os.pipe()                # the flight's start: the steps to fly
-            fds += os.pipe()                # the rows
-            go_r, go_w, r, w = fds
-            with contextlib.suppress(OSError):
-                fcntl.fcntl(w, fcntl.F_SETPIPE_SZ, self.PIPE_BYTES)     # else the default size works too
-            pid = os.fork()
-            if pid == 0:                    # the tanker's process; never returns
-                code = 1
-                try:
-                    os.close(r)
-                    os.close(go_w)
-                    code = _fly_ahead(tanker.step, gets, go_r, w, self.CHUNK, held)
-                finally:
-                    os._exit(code)
+            with interrupts.masked() as held:   # until the child ignores them
+                fds += os.pipe()                # the flight's start: the steps to fly
+                fds += os.pipe()                # the rows
+                go_r, go_w, r, w = fds
+                with contextlib.suppress(OSError):
+                    fcntl.fcntl(w, fcntl.F_SETPIPE_SZ, self.PIPE_BYTES)     # else the default size works too
+                pid = os.fork()
+                if pid == 0:                    # the tanker's process; never returns
+                    code = 1
+                    try:
+                        os.close(r)
+                        os.close(go_w)
+                        code = _fly_ahead(tanker.step, gets, go_r, w, self.CHUNK, held)
+                    finally:
+                        os._exit(code)
         except OSError as exc:              # no more processes or files for this user
             for fd in fds:
                 os.close(fd)
             raise FlightsimError(f"tanker: cannot start its process ({exc.strerror or exc})") from None
-        finally:
-            signal.pthread_sigmask(signal.SIG_SETMASK, held)
         os.close(w)
         os.close(go_r)
         self.pid, self._fd, self._go = pid, r, go_w
@@ -190,7 +189,6 @@ class TankerAhead:
                 yield rows[i:i + nr]
 
 
-_INTERRUPTS = {signal.SIGINT, signal.SIGTERM}
 _COUNT = struct.Struct("<q")
 """A message down a tanker pipe: the steps to fly; the rows that follow, or minus the bytes of an error."""
 _UNREAPED: list[int] = []
@@ -224,9 +222,7 @@ def _read_into(fd: int, mv: memoryview) -> None:
 def _fly_ahead(step, gets, go_fd: int, fd: int, chunk: int, mask) -> int:
     """The tanker's process: wait for the flight's start, fly the steps it asks for and send their
     rows ``chunk`` at a time; its exit status."""
-    for sig in _INTERRUPTS:
-        signal.signal(sig, signal.SIG_IGN)
-    signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+    interrupts.ignore(mask)
     lo, hi = sorted((go_fd, fd))            # the flight's other files (a recording's pipes) are not its
     os.closerange(3, lo)
     os.closerange(lo + 1, hi)

@@ -1,7 +1,7 @@
 """results.csv: one row per case, appended as each task finishes, always a valid table.
 
 Rows are appended by one ``write`` of whole lines while signals are held
-(``flightsim.cli.signals_deferred``), and flushed to disk, so an interrupted
+(``flightsim.interrupts.held``), and flushed to disk, so an interrupted
 sweep leaves a file of complete rows; a line cut short by a hard kill
 (SIGKILL, power loss) is dropped when the sweep is resumed. ``--resume`` keeps
 the rows of finished cases (status ``ok``), rewrites the file without the
@@ -77,10 +77,10 @@ class ResultsFile:
 
     def append(self, rows: list[list[str]]) -> None:
         """Add complete rows: one write, held against signals, flushed to disk."""
-        from flightsim.cli import signals_deferred
+        from flightsim import interrupts
 
         data = _lines(rows).encode("utf-8")
-        with signals_deferred():
+        with interrupts.held():
             fd = os.open(self.path, os.O_WRONLY | os.O_APPEND)
             try:
                 view = memoryview(data)
@@ -97,9 +97,9 @@ class ResultsFile:
         order = [int(r[c]) for r in rows]
         if any(a > b for a, b in zip(order, order[1:])):  # tasks finished out of order, or a resumed sweep
             rows.sort(key=lambda r: int(r[c]))
-            from flightsim.cli import signals_deferred
+            from flightsim import interrupts
 
-            with signals_deferred():
+            with interrupts.held():
                 self._rewrite(rows)
         written = [self.path]
         parquet = write_parquet(self.path, header, rows)

@@ -65,10 +65,10 @@ def load_sources(spec: SweepSpec) -> dict[str, Loaded]:
         if s.label in out:
             continue
         if s.kind == "history":
-            from flightsim.cli_replay import open_history_arg
+            from flightsim.inputs import open_named_history
             from maneuvers.io import CHUNK_FRAMES
 
-            with open_history_arg(s.spec, CHUNK_FRAMES) as stream:
+            with open_named_history(s.spec, CHUNK_FRAMES) as stream:
                 table = stream.table()
             about = (table.metadata or {}).get("history", {})
             condition = about.get("flight_condition", "")
@@ -87,7 +87,7 @@ def load_sources(spec: SweepSpec) -> dict[str, Loaded]:
 def _fly(name: str, seed: int | None = None):
     """The pilot-station inputs of scenario ``name`` flown once, at ``seed`` (turbulence, pilot remnant,
     sensor noise) or its own (the scripted pilot does not feel the motion)."""
-    from flightsim.cli import Stopped
+    from flightsim.interrupts import Stopped
     from flightsim.fly.histories import fly_history
 
     return fly_history(name, interrupts=(KeyboardInterrupt, Stopped), overrides=None if seed is None else {"seed": seed})
@@ -149,7 +149,7 @@ def run_sweep(spec: SweepSpec, out: Path, resume: bool = False, scheduler: str |
               workers: int | None = None, progress: bool = False, block: int | None = None,
               report: bool = True) -> Outcome:
     """Run ``spec`` into folder ``out`` (results.csv, report.html); see the module text."""
-    from flightsim.cli import Stopped, stop_received
+    from flightsim.interrupts import Stopped, stop_received
     from flightsim.sweep.results import ResultsFile
 
     if out.exists() and not out.is_dir():

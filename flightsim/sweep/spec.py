@@ -312,7 +312,7 @@ def check_configs(spec: SweepSpec, w: _Where) -> None:
     """Every configuration, with the fixed settings and then each grid value alone, must be valid."""
     from cueing.errors import CueingError
     from cueing.presets import load_config
-    from flightsim.cli_replay import check_scheduled_settings
+    from flightsim.inputs import check_scheduled_settings
 
     seen = set()
     for gi, g in enumerate(spec.groups):

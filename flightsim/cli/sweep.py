@@ -59,7 +59,7 @@ def sweep_cmd(
                                  f"({', '.join(BUILTIN_SWEEPS)})")
         sw = load_spec(spec)
     out = out if out is not None else Path(f"sweep-{sw.name}")
-    from flightsim.cli import check_output
+    from flightsim.cli.common import check_output
 
     check_output(out, "--out", folder=True, parents=True)
     from flightsim.sweep.runner import run_sweep

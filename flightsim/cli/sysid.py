@@ -86,7 +86,7 @@ def run_sysid(source, config, settings, band, amplitude_v, duration_s, seed, rat
         raise FlightsimError(f"--out {out}: the fitted plant is written as a configuration; name it *.toml")
     if record is not None and (is_table or record.suffix.lower() not in TABLE_SUFFIXES):
         raise FlightsimError(f"--record {record}: records a model run, as .csv or .mcap")
-    from flightsim.cli import check_output
+    from flightsim.cli.common import check_output
 
     for path, what in ((plot, "--plot"), (out, "--out"), (record, "--record")):
         if path is not None:

@@ -32,27 +32,27 @@ def run_tune(history: str, algorithm: str, objective: str, constraints: list[str
     if popsize < 1 or maxiter < 1:
         raise FlightsimError(f"--popsize and --maxiter must be at least 1, got {popsize} and {maxiter}")
     if out is not None:
-        from flightsim.cli import check_output
+        from flightsim.cli.common import check_output
 
         if out.suffix.lower() != ".toml":
             raise FlightsimError(f"--out {out}: the configuration is written as TOML; name it *.toml")
         check_output(out, "--out")
-    from flightsim.cli_replay import open_history_arg
+    from flightsim.inputs import open_named_history
     from maneuvers.io import CHUNK_FRAMES
 
-    with open_history_arg(history, CHUNK_FRAMES) as stream:
+    with open_named_history(history, CHUNK_FRAMES) as stream:
         table = stream.table()
     name = out.stem if out is not None else None
     res = T.tune(table, algorithm, objective, cons, base, space or None, popsize, maxiter, seed, name)
     if out is not None:
         from maneuvers.atomic import AtomicFile
-        from flightsim.cli import signals_deferred
+        from flightsim import interrupts
         from flightsim.configio import to_toml
 
         f = AtomicFile(out)
         try:
             f.write(to_toml(res.config).encode())
-            with signals_deferred():
+            with interrupts.held():
                 f.commit()
         finally:
             f.discard()

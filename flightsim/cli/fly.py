@@ -79,7 +79,7 @@ def fly_cmd(
         raise FlightsimError(f"--plant: unknown plant {plant!r} (choose from {', '.join(PLANT_CHOICES[:-1])})")
     specs = config or [sc.cueing.config]
     sets = list(sc.cueing.set) + list(set_ or [])
-    from flightsim.cli_replay import check_scheduled_settings
+    from flightsim.inputs import check_scheduled_settings
 
     cfgs = [with_plant(load_config(s, sets), plant or sc.cueing.plant or None, None) for s in specs]
     for cfg in cfgs:
@@ -90,13 +90,13 @@ def fly_cmd(
     out = out if out is not None else Path(f"{sc.name}.mcap")
     paths = _out_paths(out, names)
     plot_dir = None if no_plot else (plot if plot is not None else Path(f"{sc.name}-plots"))
-    from flightsim.cli import check_output
+    from flightsim.cli.common import check_output
 
     check_output(out, "--out", folder=out.suffix.lower() != ".mcap")
     if plot_dir is not None:
         check_output(plot_dir, "--plot", folder=True)
 
-    from flightsim.cli import Stopped
+    from flightsim.interrupts import Stopped
     from flightsim.fly.loop import Flight
     flight = Flight(sc, cfgs)
     if not sc.tanker.refuel and sc.duration_s > (endurance := flight.endurance_s()):

@@ -61,7 +61,7 @@ def import_cmd(
         raise FlightsimError(f"--raw-imu-scale {raw_imu_scale!r}: write two positive numbers G,RAD_S")
     if out.suffix.lower() not in (".csv", ".mcap"):
         raise FlightsimError(f"--out {out}: a history ends in .csv or .mcap")
-    from flightsim.cli import check_output
+    from flightsim.cli.common import check_output
 
     check_output(out, "--out")
 

@@ -17,24 +17,13 @@ from typing import Annotated, Optional
 
 import typer
 
+from flightsim.cli.common import check_output, check_overrides, make_folders, remove_if_empty
 from flightsim.errors import FlightsimError
+from flightsim.inputs import load_configs, open_named_history
 
 SUFFIXES = (".csv", ".mcap")
 SCAN_BAR_BYTES = 8 << 20  # histories larger than this show a bar while they are checked
 PLANTS = "rigid-beam, identified, lti, or none"  # flightsim.replay.PLANT_CHOICES (a test checks), kept here for a fast --help
-
-def open_history_arg(spec: str, chunk_frames: int, progress=None):
-    """The history a ``replay`` argument names (a shipped name or a file), as a validated stream."""
-    from maneuvers import histories
-    from maneuvers.io import HistoryStream, open_history
-
-    path = Path(spec)
-    if spec in histories.HISTORIES and not path.exists():
-        return HistoryStream.from_table(histories.load(spec), chunk_frames, spec)
-    if not path.suffix and not path.exists():
-        raise FlightsimError(f"history {spec!r}: no such file, and not a built-in history "
-                             f"(built-in: {', '.join(histories.HISTORIES)}; or give a .csv or .mcap file)")
-    return open_history(path, chunk_frames=chunk_frames, progress=progress)
 
 
 def parse_mangen(spec: str):
@@ -58,37 +47,6 @@ def parse_mangen(spec: str):
             raise FlightsimError(f"--mangen {spec!r}: parameter {item!r} is not name=value")
         params[name.strip()] = value
     return Override(channel, parse_signal(kind, params), mode)
-
-
-def check_scheduled_settings(cfg, settings: list[str]) -> None:
-    """A ``--set`` of the parameter the gain schedule overwrites every frame is an error naming the schedule's keys.
-
-    With ``schedule.enabled`` the schedule sets KP (AF) or Sc2 (CW) from q-bar
-    each frame (thesis Section 5.5.2), so ``heave.kp`` / ``heave.sc2`` would be
-    silently ignored.
-    """
-    if not cfg.schedule.enabled:
-        return
-    field, keys = ("heave.kp", "kp_lo, kp_hi") if cfg.heave.feedback else ("heave.sc2", "sc2_lo, sc2_hi")
-    lo, hi = keys.split(", ")
-    for item in settings:
-        if item.partition("=")[0].strip() == field:
-            raise FlightsimError(
-                f"--set {item}: configuration '{cfg.name}' schedules {field} on qbar (schedule.enabled = true), "
-                f"so this value would be overwritten every frame; set the schedule's schedule.{lo} / schedule.{hi} "
-                f"(the {field.split('.')[1]} at schedule.qbar_lo_psf / schedule.qbar_hi_psf), "
-                f"or add --set schedule.enabled=false")
-
-
-def load_configs(specs: list[str], settings: list[str]):
-    from cueing.presets import load_config
-
-    cfgs = []
-    for spec in specs:
-        cfg = load_config(spec, settings)
-        check_scheduled_settings(cfg, settings)
-        cfgs.append(cfg)
-    return cfgs
 
 
 def _out_paths(out: Path, names: list[str], fmt: str) -> list[Path]:
@@ -176,8 +134,6 @@ def run_replay(history: str, specs: list[str], plant: str | None, settings: list
     if len(set(names)) != len(names):
         raise FlightsimError(f"--config: names repeat ({', '.join(names)}); each configuration needs its own name")
     paths = _out_paths(out, names, fmt) if out is not None else []
-    from flightsim.cli import check_output
-
     if paths:
         check_output(out, "--out", folder=paths[0] != out, parents=paths[0] != out)
     if plot is not None:
@@ -186,14 +142,14 @@ def run_replay(history: str, specs: list[str], plant: str | None, settings: list
 
     from maneuvers.generators import apply_overrides
     from maneuvers.io import CHUNK_FRAMES, FrameWriter
-    from flightsim.cli import signals_deferred
+    from flightsim import interrupts
     from flightsim.replay import Replay
 
     chunk_frames = chunk_frames or CHUNK_FRAMES
     show = not quiet and sys.stderr.isatty()
     with contextlib.ExitStack() as stack:
         with _progress(show and _file_size(history) > SCAN_BAR_BYTES, 1, f"checking {history}") as scan:
-            stream = stack.enter_context(open_history_arg(history, chunk_frames, progress=scan))
+            stream = stack.enter_context(open_named_history(history, chunk_frames, progress=scan))
         if plant == "none":
             from maneuvers.frames import FEEDBACK_COLUMNS
 
@@ -202,12 +158,10 @@ def run_replay(history: str, specs: list[str], plant: str | None, settings: list
                 raise FlightsimError(f"{history}: --plant none replays logged feedback, but the history has no "
                                      f"{', '.join(missing)} column{'s' if len(missing) > 1 else ''}")
         if overrides:
-            from flightsim.cli_maneuver import check_overrides
-
             check_overrides(stream, overrides, mangen, [c.safety for c in cfgs])
         run = Replay(cfgs, stream.dt_s, stream.names, plant, seed, history, stream.metadata)
         if len(paths) > 1:
-            stack.callback(_remove_if_empty, _make_folders(paths[0].parent))
+            stack.callback(remove_if_empty, make_folders(paths[0].parent))
         writers = []
         for p, meta in zip(paths, run.metadata):
             w = FrameWriter(p, run.columns, meta)
@@ -242,30 +196,12 @@ def run_replay(history: str, specs: list[str], plant: str | None, settings: list
 
             comparison_plot(traces, [c.heave.sc1 for c in cfgs], names, plot_file.file,
                             title=f"{history}: {', '.join(names)}")
-        with signals_deferred():
+        with interrupts.held():
             for w in writers:
                 w.commit()
             if plot_file is not None:
                 plot_file.commit()
     _print_summary(history, stream, run, paths, plot)
-
-
-def _make_folders(folder: Path) -> list[Path]:
-    """Create ``folder`` and missing parents; return those created, deepest first."""
-    created = []
-    while not folder.exists():
-        created.append(folder)
-        folder = folder.parent
-    for f in reversed(created):
-        f.mkdir()
-    return created
-
-
-def _remove_if_empty(folders: list[Path]) -> None:
-    """Undo :func:`_make_folders` where nothing was written (a failed or interrupted run)."""
-    for f in folders:
-        with contextlib.suppress(OSError):
-            f.rmdir()
 
 
 def _file_size(spec: str) -> int:

@@ -46,7 +46,7 @@ def run_design(thesis: bool, config: str | None, settings: list[str], zeta: floa
     if plot is not None:
         if plot.suffix.lower() != ".png":
             raise FlightsimError(f"--plot {plot}: the plot is written as PNG; name it *.png")
-        from flightsim.cli import check_output
+        from flightsim.cli.common import check_output
 
         check_output(plot, "--plot")
     if thesis and (settings or config is not None):

@@ -40,7 +40,7 @@ def schedule_cmd(
 def run_schedule(anchors: list[str] | None, gain: str, design_gain: str, exact: bool, base: str | None,
                  out: Path | None, plot: Path | None, as_json: bool) -> dict:
     """The ``schedule`` command; no anchors: the thesis's (the defaults of ``cueing.config.ScheduleConfig``)."""
-    from flightsim.cli import check_output
+    from flightsim.cli.common import check_output
     from flightsim.schedule import Schedule, parse_anchor
 
     if anchors is None:

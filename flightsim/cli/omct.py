@@ -30,7 +30,7 @@ def run_omct_cmd(config: str, plant: str | None, settings: list[str], tests: lis
                  out: Path | None, as_json: bool) -> None:
     """The ``omct`` command."""
     from flightsim import omct
-    from flightsim.cli_replay import load_configs
+    from flightsim.inputs import load_configs
     from flightsim.replay import with_plant
     from cueing.plant.config import PLANT_MODELS
 
@@ -40,7 +40,7 @@ def run_omct_cmd(config: str, plant: str | None, settings: list[str], tests: lis
     if plant is not None and plant not in PLANT_MODELS:
         raise FlightsimError(f"--plant: unknown plant {plant!r} (the OMCT needs a plant: {', '.join(PLANT_MODELS)})")
     if out is not None:
-        from flightsim.cli import check_output
+        from flightsim.cli.common import check_output
 
         check_output(out, "--out", folder=True, parents=True)
     (cfg,) = load_configs([config], settings)
@@ -55,22 +55,22 @@ def run_omct_cmd(config: str, plant: str | None, settings: list[str], tests: lis
     written = []
     if out is not None:
         from maneuvers.atomic import AtomicFile
-        from flightsim.cli import signals_deferred
+        from flightsim import interrupts
 
-        from flightsim.cli_replay import _make_folders, _remove_if_empty
+        from flightsim.cli.common import make_folders, remove_if_empty
 
-        created = _make_folders(out)
+        created = make_folders(out)
         files = []
         try:
             files = [AtomicFile(out / "omct.csv"), AtomicFile(out / "omct.png")]
             files[0].write(omct.to_csv(rows).encode())
             omct.bode_plot(rows, files[1].file, title=f"OMCT of {cfg.name} ({cfg.plant.model}, {qbar:g} psf)")
-            with signals_deferred():
+            with interrupts.held():
                 written = [f.commit() for f in files]
         finally:
             for f in files:
                 f.discard()
-            _remove_if_empty(created)  # nothing written: no folder left behind
+            remove_if_empty(created)  # nothing written: no folder left behind
     if as_json:
         print(json.dumps({"config": cfg.name, "plant": cfg.plant.model, "qbar_psf": qbar,
                           "rows": [{k: (None if isinstance(v, float) and not math.isfinite(v) else v)

@@ -1,0 +1,7 @@
+"""``python -m flightsim.cli``."""
+
+import sys
+
+from flightsim.cli.app import main
+
+sys.exit(main())

@@ -14,7 +14,7 @@ import argparse
 import time
 
 from flightsim.errors import FlightsimError
-from flightsim.fdm import FDM
+from flightsim.aero.fdm import FDM
 
 
 def steps_per_s(name: str, ktas: float, alt_ft: float, seconds: float, repeats: int) -> float:

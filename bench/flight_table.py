@@ -5,7 +5,7 @@ that condition on the same flight (the scripted pilot flies the aircraft; each
 configuration drives its own copy of the default plant), seeds 1-5. Per
 configuration: the largest share of frames at a limit over the seeds, the
 largest |theta_cmd|, and the mean and range of the cab-to-aircraft a_z
-correlation and gain_az_scaled (flightsim.metrics: Sc1 x the regression gain).
+correlation and gain_az_scaled (flightsim.fidelity.metrics: Sc1 x the regression gain).
 
     python bench/flight_table.py [--seeds 5] [--duration 120] [--set options.reference=listing ...]
 """

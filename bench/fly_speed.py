@@ -31,7 +31,7 @@ import time
 from pathlib import Path
 
 from cueing.presets import load_config
-from flightsim.fdm import FDM
+from flightsim.aero.fdm import FDM
 from flightsim.fly.loop import Flight
 from flightsim.fly.record import fly_recorded
 from flightsim.fly.scenario import load_scenario

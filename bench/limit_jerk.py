@@ -16,12 +16,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from cueing.constants import G_FPS2
 from cueing.presets import load_config
 from flightsim.replay import replay
 from maneuvers.frames import FrameTable
 
 HZ = 60
-G_FPS2 = 32.174
 TRIM_AZ_FPS2 = -31.832
 
 

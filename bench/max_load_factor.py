@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import argparse
 
-from flightsim import flying_qualities as fq
+from flightsim.aero import flying_qualities as fq
 
 CONDITIONS = {"fc1": (205.0, 2000.0), "fc2": (440.0, 15000.0)}
 

@@ -18,6 +18,8 @@ import time
 import numpy as np
 from scipy import signal
 
+from cueing.constants import G_FPS2, R2D
+
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -26,7 +28,7 @@ def main() -> None:
     args = ap.parse_args()
     n, dt = args.configs, 1.0 / 60.0
     frames = int(args.seconds / dt)
-    g, sc1, sc2, w = 32.174, 50.0, 0.1, 3.0
+    g, sc1, sc2, w = G_FPS2, 50.0, 0.1, 3.0
     kp = np.linspace(0.3, 7.0, n)
     tau = np.linspace(0.06, 1.0, n)
     wn, z = 45.0, 0.55
@@ -49,7 +51,7 @@ def main() -> None:
         err = (ref - (acc_filt + 1)) * g * sc1
         amotz = sc2 * kp * err
         zhi = zhi + (amotz - zhi) / tau * dt
-        qdot = -57.2957795 * (amotz - zhi) / 12.0
+        qdot = -R2D * (amotz - zhi) / 12.0
         thdot = thdotp + dt / 2 * (3 * qdot - qdotp)
         th = np.clip(thp + dt / 2 * (3 * thdot - thdotp), -25.0, 40.0)
         qdotp, thdotp, thp = qdot, thdot, th

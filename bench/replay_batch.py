@@ -20,6 +20,7 @@ import time
 
 import numpy as np
 
+from cueing.constants import G_FPS2
 from cueing.batch import N_METRICS, run_closed_loop
 from cueing.core import compile_params
 from cueing.layout import N_OUTPUTS
@@ -41,7 +42,7 @@ def main() -> None:
 
     table = level_flight(args.seconds, args.rate_hz, 134.0)
     t = table["t_s"]
-    az = table["az_fps2"] + 0.3 * 32.174 * np.sin(2 * np.pi * 0.5 * t) * np.exp(-((t - 10.0) / 8.0) ** 2)
+    az = table["az_fps2"] + 0.3 * G_FPS2 * np.sin(2 * np.pi * 0.5 * t) * np.exp(-((t - 10.0) / 8.0) ** 2)
     u = np.column_stack([table["ax_fps2"], table["ay_fps2"], az, table["p_dps"], table["qbar_psf"]])
     dt = table.dt_s
     base = load_config("final")

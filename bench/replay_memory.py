@@ -24,11 +24,11 @@ from pathlib import Path
 
 import numpy as np
 
+from cueing.constants import G_FPS2
 from maneuvers.frames import FrameTable
 from maneuvers.io import FrameWriter
 
 RATE_HZ = 60.0
-G_FPS2 = 32.174
 CHUNK = 360_000  # frames generated and written at a time, so this script stays small too
 
 

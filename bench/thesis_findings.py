@@ -30,7 +30,7 @@ from scipy import signal, stats
 from cueing.analysis import closed_loop_poles
 from cueing.constants import G_FPS2
 from cueing.presets import load_config, preset_names, preset_rating
-from flightsim.metrics import Limits, run_metrics
+from flightsim.fidelity.metrics import Limits, run_metrics
 from flightsim.replay import replay
 from maneuvers.histories import load
 

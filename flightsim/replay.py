@@ -31,7 +31,7 @@ from cueing.plant import build_plant
 from cueing.plant.config import PLANT_MODELS
 from flightsim.configio import to_toml
 from flightsim.errors import FlightsimError
-from flightsim.metrics import LimitCounter, Limits
+from flightsim.fidelity.metrics import LimitCounter, Limits
 from maneuvers.frames import FEEDBACK_COLUMNS, INPUT_COLUMNS, TRUTH_COLUMNS, FrameTable
 from maneuvers.io import HistoryStream
 
@@ -49,7 +49,7 @@ class RunSummary:
     max_abs_theta_cmd_deg: float
     frames_pitch_clamped: int
     frames_fault: int
-    corr_az: float  # aircraft a_z + g against cab a_z + g (flightsim.metrics' corr_az)
+    corr_az: float  # aircraft a_z + g against cab a_z + g (flightsim.fidelity.metrics' corr_az)
     gain_az_scaled: float  # Sc1 x least-squares cab/aircraft incremental a_z ratio (metrics' gain_az_scaled)
     frames_held: int = 0  # frames whose input was non-finite or implausible and held
     frames_at_limit: int = 0  # frames with any axis at a command clamp or the cab at a travel stop

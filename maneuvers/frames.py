@@ -12,9 +12,8 @@ from collections.abc import Iterable, Iterator, Mapping
 
 import numpy as np
 
+from cueing.constants import G_FPS2
 from maneuvers.errors import ManeuverError
-
-G_FPS2 = 32.174
 """Standard gravity, ft/s^2."""
 
 INPUT_COLUMNS = ("t_s", "ax_fps2", "ay_fps2", "az_fps2", "p_dps", "qbar_psf")

@@ -1,6 +1,6 @@
 """MCAP Message records of :mod:`maneuvers.io` laid out in one compiled pass (numba).
 
-The bytes are those of ``maneuvers.io._Messages.records`` (split orjson's
+The bytes are those of ``maneuvers.io.mcap._Messages.records`` (split orjson's
 numbers into objects, fill a slot list, one ``%``; about 60 % of a flight
 recording's formatting), in a third of its time: one pass over orjson's text
 copies each number and the JSON fragment after it, leaving each record's header
@@ -16,7 +16,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from maneuvers.io import _MESSAGE_HEADER, _Messages, _numbers
+from maneuvers.io.mcap import _MESSAGE_HEADER, _Messages, _numbers
 
 _COMMA, _CLOSE = ord(","), ord("]")
 

@@ -1,4 +1,4 @@
-"""The compiled reductions (flightsim.batch_metrics, run_metrics(compiled=True)) against the numpy
+"""The compiled reductions (flightsim.fidelity.batch_metrics, run_metrics(compiled=True)) against the numpy
 path: the same metrics to rounding on real closed-loop runs and on the edge cases
 (constant, non-finite, clamped rows; a run shorter than the lag window)."""
 
@@ -14,7 +14,7 @@ from cueing.batch import record_offsets, run_closed_loop_recording
 from cueing.core import compile_params
 from cueing.plant import build_plant
 from cueing.presets import load_config
-from flightsim import metrics as M
+from flightsim.fidelity import metrics as M
 from flightsim.replay import FEEDBACK_OUT
 from maneuvers import histories
 from maneuvers.frames import INPUT_COLUMNS

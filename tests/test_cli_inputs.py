@@ -130,7 +130,7 @@ def test_a_scenario_mangen_past_the_nyquist_frequency_is_refused(tmp_path):
 
 @pytest.mark.parametrize("qbar", ["1e9", "-1", f"{QBAR_MAX_PSF * 1.001:g}", "nan"])
 def test_omct_refuses_a_qbar_outside_the_input_envelope(monkeypatch, capsys, qbar):
-    _forbid(monkeypatch, "flightsim.omct.run_omct")
+    _forbid(monkeypatch, "flightsim.fidelity.omct.run_omct")
     assert main(["omct", "--qbar", qbar]) == 2
     line = _line(capsys)
     assert "--qbar" in line and "envelope" in line and f"{QBAR_MAX_PSF:g} psf" in line
@@ -143,7 +143,7 @@ def test_omct_takes_the_envelope_of_its_configuration(monkeypatch, capsys):
     def run(cfg, tests, qbar_psf):
         raise Ran(qbar_psf)
 
-    monkeypatch.setattr("flightsim.omct.run_omct", run)
+    monkeypatch.setattr("flightsim.fidelity.omct.run_omct", run)
     with pytest.raises(Ran):
         main(["omct", "--qbar", "4000", "--set", "safety.qbar_max_psf=5000"])
 
@@ -213,7 +213,7 @@ def test_the_platform_says_how_to_stop_it_when_ctrl_c_is_ignored():
     (["--duration-s", "5"], "shorter than two 10 s segments"),
 ])
 def test_sysid_checks_its_arguments_before_the_excitation(monkeypatch, capsys, args, word):
-    _forbid(monkeypatch, "flightsim.sysid.excite_plant")
+    _forbid(monkeypatch, "flightsim.design.sysid.excite_plant")
     assert main(["sysid", *args]) == 2
     assert word in _line(capsys)
 

@@ -40,7 +40,7 @@ def test_the_symlog_formation_axis_spaces_its_labels():
 
 
 def test_omct_gain_axes_label_1_2_5_steps_and_name_their_units():
-    from flightsim.omct import TESTS, bode_plot
+    from flightsim.fidelity.omct import TESTS, bode_plot
 
     w = [10.0 ** (k / 5.0) for k in range(-5, 7)]
     rows = [{"test": "roll", "omega_rad_s": x, "gain": 0.015 * x ** 0.6, "phase_deg": 80.0 - 10.0 * math.log(x),

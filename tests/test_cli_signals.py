@@ -160,7 +160,7 @@ def test_a_signal_between_a_temporary_and_its_writer_leaves_nothing(tmp_path, lo
     """The signal's exception raised just after a temporary is created, before the writer that owns
     it has entered its try (a window no subprocess timing hits reliably): the run still ends with
     nothing written."""
-    import maneuvers.io as io_mod
+    import maneuvers.io.files as io_mod
     from flightsim.cli import main
     from flightsim.interrupts import Stopped
     from maneuvers.atomic import AtomicFile

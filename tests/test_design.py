@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 from cueing.presets import load_config
-from flightsim import design as D
+from flightsim.design import root_locus as D
 from flightsim.cli import main
 from flightsim.errors import FlightsimError
 
@@ -67,7 +67,7 @@ def _dominant_zeta(num, den, k):
 
 def test_p_gain_matches_a_bisection_on_the_locus(thesis):
     """Second construction: bisect K until the slowest complex pair of D + K N has damping 0.707."""
-    num, den = D._coeffs(thesis.loop.normalised)
+    num, den = D.tf_coeffs(thesis.loop.normalised)
     lo, hi = 0.3, 3.0
     assert _dominant_zeta(num, den, lo) > 0.707 > _dominant_zeta(num, den, hi)
     for _ in range(60):
@@ -231,7 +231,7 @@ def test_command_line_defaults_are_the_modules_constants():
     """The CLI modules import no numpy at start, so they repeat these defaults: they must agree."""
     import inspect
 
-    from flightsim import sysid
+    from flightsim.design import sysid
     from flightsim.cli.design import design_cmd
     from flightsim.cli.sysid import _band, sysid_cmd
 

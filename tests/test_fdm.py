@@ -1,4 +1,4 @@
-"""The JSBSim layer (flightsim.fdm) against physics and JSBSim's own f16.
+"""The JSBSim layer (flightsim.aero.fdm) against physics and JSBSim's own f16.
 
 The bundled f16 is the reference aircraft here because it always exists;
 the f18-specific ranges are in test_trim_f18.py.
@@ -11,9 +11,10 @@ import numpy as np
 import pytest
 
 import aircraft
-from flightsim import fdm as fdm_mod
+from flightsim.aero import fdm as fdm_mod
 from flightsim.errors import FlightsimError
-from flightsim.fdm import FDM, G_FPS2, KTS_TO_FPS, PilotStation, find_aircraft, known_aircraft
+from cueing.constants import G_FPS2
+from flightsim.aero.fdm import FDM, KTS_TO_FPS, PilotStation, find_aircraft, known_aircraft
 
 
 def isa(alt_ft):

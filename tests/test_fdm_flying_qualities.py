@@ -7,9 +7,9 @@ import pytest
 from scipy import signal
 
 import aircraft
-from flightsim import flying_qualities as fq
+from flightsim.aero import flying_qualities as fq
 from flightsim.errors import FlightsimError
-from flightsim.fdm import FDM
+from flightsim.aero.fdm import FDM
 
 DT = 1.0 / 120.0
 T = np.arange(0, 8.0 + DT / 2, DT)

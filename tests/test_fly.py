@@ -21,7 +21,7 @@ from flightsim.fly.loop import Flight
 from flightsim.fly.record import EXTRA_TOPICS, FRAME_TOPICS, fly_recorded
 from flightsim.fly.scenario import load_scenario
 from flightsim.fly.summary import summarize
-from flightsim.metrics import Limits, limit_time_frac
+from flightsim.fidelity.metrics import Limits, limit_time_frac
 from flightsim.replay import replay
 from maneuvers.io import read_history
 

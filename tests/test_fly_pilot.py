@@ -114,7 +114,7 @@ def test_bad_parameters_name_the_field(field, value):
 def test_scenario_pitch_pilot_on_the_f18_has_a_crossover_and_margin(scenario):
     # The scenario's pitch loop tracks a sum-of-sines attitude command on the JSBSim F/A-18 with its
     # CAS (the real controlled element); the describing function is measured at the forcing bins.
-    from flightsim.fdm import FDM
+    from flightsim.aero.fdm import FDM
     from flightsim.fly.scenario import load_scenario
 
     sc = load_scenario(scenario)

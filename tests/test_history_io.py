@@ -357,7 +357,7 @@ def test_failed_mcap_write_leaves_old_file_and_no_temporary(tmp_path, monkeypatc
             raise RuntimeError("disk pulled out")
         return original(self, *args, **kwargs)
 
-    monkeypatch.setattr(mio, "ENCODE_FRAMES", 256)      # 600 frames: three chunks, the second fails
+    monkeypatch.setattr(mio.files, "ENCODE_FRAMES", 256)      # 600 frames: three chunks, the second fails
     monkeypatch.setattr(mio._McapFile, "add_chunk", failing)
     with pytest.raises(RuntimeError, match="disk pulled out"):
         write_frames(path, level_flight(10.0))
@@ -372,7 +372,7 @@ def test_failed_replace_is_a_history_error_and_cleans_up(tmp_path, monkeypatch):
     def refuse(src, dst):
         raise PermissionError(13, "Permission denied")
 
-    monkeypatch.setattr(mio.os, "replace", refuse)
+    monkeypatch.setattr(mio.files.os, "replace", refuse)
     with pytest.raises(HistoryError, match="Permission denied"):
         write_frames(path, level_flight(1.0))
     assert path.read_text() == "old" and os.listdir(tmp_path) == ["h.csv"]

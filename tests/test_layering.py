@@ -47,10 +47,14 @@ def test_no_library_module_imports_the_cli():
     assert not bad, "library modules importing the command line:\n" + "\n".join(bad)
 
 
-@pytest.mark.parametrize("pkg, below", [("maneuvers", ("constants",)), ("cueing", ("maneuvers", "constants")),
-                                        ("aircraft", ("constants",))])
-def test_lower_packages_import_nothing_above(pkg, below):
-    above = [p for p in PACKAGES if p != pkg and p not in below]
-    bad = _offenders(lambda rel: rel.parts[0] != pkg,
-                     lambda name: name.split(".")[0] in above)
+LEAF = "cueing.constants"  # the one module every package may import (it imports only math)
+
+
+@pytest.mark.parametrize("pkg", ["maneuvers", "cueing", "aircraft"])
+def test_lower_packages_import_only_the_constants_leaf(pkg):
+    """maneuvers, cueing and aircraft import none of the other packages but cueing.constants."""
+    def forbidden(name):
+        return name.split(".")[0] in PACKAGES and name.split(".")[0] != pkg and \
+            not (name == LEAF or name.startswith(LEAF + "."))
+    bad = _offenders(lambda rel: rel.parts[0] != pkg, forbidden)
     assert not bad, f"{pkg} imports a package above it:\n" + "\n".join(bad)

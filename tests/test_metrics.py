@@ -1,4 +1,4 @@
-"""flightsim.metrics on signals whose answers are known analytically."""
+"""flightsim.fidelity.metrics on signals whose answers are known analytically."""
 
 import math
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from flightsim import metrics as M
+from flightsim.fidelity import metrics as M
 
 DT = 1.0 / 60.0
 T = 7200  # 120 s, the shipped histories' length

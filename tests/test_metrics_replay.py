@@ -1,10 +1,10 @@
-"""flightsim.metrics on real replays, against the core's own in-kernel sums (an independent construction)."""
+"""flightsim.fidelity.metrics on real replays, against the core's own in-kernel sums (an independent construction)."""
 
 import numpy as np
 import pytest
 
 from cueing.presets import LISTING_EXACT, load_config
-from flightsim import metrics as M
+from flightsim.fidelity import metrics as M
 from flightsim.replay import replay
 from maneuvers import histories
 

@@ -1,4 +1,4 @@
-"""flightsim.omct against configurations whose response is known analytically, and the omct command."""
+"""flightsim.fidelity.omct against configurations whose response is known analytically, and the omct command."""
 
 import csv
 import json
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from cueing.presets import load_config
-from flightsim import omct as O
+from flightsim.fidelity import omct as O
 from flightsim.cli import main
 
 DT = O.DT_S

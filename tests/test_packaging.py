@@ -19,7 +19,7 @@ F18_DIR = REPO / "aircraft" / "f18"
 # A child process that must resolve f18 on its own, from wherever `aircraft` lives.
 PROBE = """
 import sys, aircraft
-from flightsim.fdm import FDM, find_aircraft
+from flightsim.aero.fdm import FDM, find_aircraft
 src = find_aircraft("f18")
 assert src.origin == "flightsim", src
 assert str(src.xml_path).startswith(str(aircraft.ROOT)), (src, aircraft.ROOT)

@@ -18,7 +18,7 @@ from cueing.layout import N_OUTPUTS, OUTPUT_NAMES
 from cueing.plant import build_plant
 from cueing.presets import load_config
 from flightsim.cli.replay import run_replay
-from flightsim.plots import PlotTraces
+from flightsim.fidelity.plots import PlotTraces
 from flightsim.replay import FEEDBACK_OUT, replay
 from maneuvers.errors import HistoryError
 from maneuvers.frames import FrameTable, level_flight
@@ -167,8 +167,8 @@ def test_plot_traces_keep_every_frame_of_a_short_run_and_every_peak_of_a_long_on
 
     full = feed(PlotTraces(n, 1), 4096)
     assert np.array_equal(full.sensed[0].series()[1], y)
-    monkeypatch.setattr("flightsim.plots.PLOT_FULL_FRAMES", 1000)
-    monkeypatch.setattr("flightsim.plots.PLOT_BUCKETS", 700)
+    monkeypatch.setattr("flightsim.fidelity.plots.PLOT_FULL_FRAMES", 1000)
+    monkeypatch.setattr("flightsim.fidelity.plots.PLOT_BUCKETS", 700)
     a, b = feed(PlotTraces(n, 1), 4096), feed(PlotTraces(n, 1), 999)
     ta, ya = a.sensed[0].series()
     tb, yb = b.sensed[0].series()

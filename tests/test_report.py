@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 
 from flightsim.cli import main
-from flightsim.report import RATING_COLUMNS, conclusion_checks, disagreements, ratings, spearman
+from flightsim.fidelity.report import RATING_COLUMNS, conclusion_checks, disagreements, ratings, spearman
 
 # Tables 5.7 and 5.9, the "Overall" column, typed from the thesis for this test
 THESIS_OVERALL = {
@@ -150,7 +150,7 @@ def test_thesis_validation_csv_has_every_condition_attribute_and_metric(thesis):
     rho as spearmanr of the results' column (oriented) against the rating, inside its interval."""
     from scipy.stats import spearmanr
 
-    from flightsim.report import badness, number
+    from flightsim.fidelity.report import badness, number
     from flightsim.sweep.validation import ATTRIBUTES
 
     with open(thesis / "validation.csv", newline="", encoding="utf-8") as f:
@@ -175,7 +175,7 @@ def test_thesis_validation_csv_has_every_condition_attribute_and_metric(thesis):
 
 def test_no_metric_reads_the_same_for_every_preset(thesis):
     rows = _rows(thesis)
-    from flightsim.metrics import METRIC_NAMES
+    from flightsim.fidelity.metrics import METRIC_NAMES
 
     same = [m for m in METRIC_NAMES if len({r[m] for r in rows}) == 1]
     assert same == [], same

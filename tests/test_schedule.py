@@ -12,7 +12,7 @@ from cueing.presets import load_config
 from flightsim.cli import main
 from flightsim.inputs import load_configs
 from flightsim.errors import FlightsimError
-from flightsim.schedule import Schedule
+from flightsim.design.schedule import Schedule
 
 
 def test_exact_line_through_the_thesis_anchors():
@@ -105,7 +105,7 @@ def test_thesis_design_json_has_no_configuration_gains(tmp_path, capsys):
     assert main(["design", "--thesis", "--json"]) == 0
     j.write_text(capsys.readouterr().out)
     with pytest.raises(FlightsimError, match="no config_gains"):
-        from flightsim.schedule import parse_anchor
+        from flightsim.design.schedule import parse_anchor
 
         parse_anchor(f"134:{j}")
 

@@ -453,7 +453,7 @@ def test_the_validation_sweep_flies_each_condition_at_three_seeds_with_its_own_p
 
 
 def test_the_default_ranking_puts_a_case_on_the_stops_after_every_case_off_them(tmp_path):
-    from flightsim.report import ranked
+    from flightsim.fidelity.report import ranked
 
     rows = [{"case": "0", "perceived_err_rms": "0.1", "limit_time_frac": "0.5"},
             {"case": "1", "perceived_err_rms": "0.3", "limit_time_frac": "0.0"},

@@ -17,7 +17,7 @@ import pytest
 
 from cueing.plant import PLANT_MODELS, build_plant
 from cueing.presets import load_config
-from flightsim import sysid
+from flightsim.design import sysid
 from flightsim.cli import main
 from flightsim.cli.sysid import MODELS
 from flightsim.errors import FlightsimError

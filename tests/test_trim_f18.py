@@ -13,7 +13,8 @@ import pytest
 import aircraft
 from flightsim.cli import main
 from flightsim.errors import FlightsimError
-from flightsim.fdm import FDM, G_FPS2
+from cueing.constants import G_FPS2
+from flightsim.aero.fdm import FDM
 
 F18_XML = aircraft.ROOT / "f18" / "f18.xml"
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from cueing.presets import load_config
-from flightsim import metrics as M
-from flightsim import tune as T
+from flightsim.fidelity import metrics as M
+from flightsim.design import tune as T
 from flightsim.cli import main
 from flightsim.configio import to_toml
 from flightsim.replay import replay

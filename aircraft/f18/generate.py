@@ -8,9 +8,13 @@ constant below is cited in README.md (section names in the comments).
 from __future__ import annotations
 
 import math
+import sys
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parents[1]))  # run as a script from the checkout: its cueing.constants
+
+from cueing.constants import G_FPS2  # noqa: E402
 
 # --- README "Geometry and mass" -------------------------------------------------
 S_FT2, B_FT, CBAR_FT = 400.0, 37.42, 11.52
@@ -224,7 +228,7 @@ def qbar_schedule(name: str, inp: str, gain: float, power: float = 1.0) -> str:
 
 
 def fcs() -> str:
-    g = 32.174
+    g = G_FPS2
     return f"""\
  <flight_control name="F18 CAS">
   <property value="1">fcs/cas-enable</property>
@@ -726,7 +730,7 @@ def engine_xml() -> str:
 
 # The thesis's two flight conditions (Section 5.3.2) as JSBSim initialisation
 # files, so `JSBSim --root=. --aircraft=f18 --initfile=fc1` runs from a checkout
-# (flightsim trims in its own layer: flightsim.fdm).
+# (flightsim trims in its own layer: flightsim.aero.fdm).
 INIT_FILES = {"fc1": (205.0, 1000.0), "fc2": (440.0, 14000.0)}   # KTAS, ft
 
 

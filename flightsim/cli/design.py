@@ -53,7 +53,7 @@ def run_design(thesis: bool, config: str | None, settings: list[str], zeta: floa
         given = "--config" if config is not None else "--set"
         raise FlightsimError(f"{given}: --thesis runs the thesis's own loop (App. B ClassicalPI.m); it takes no "
                              "--config or --set")
-    from flightsim import design as D
+    from flightsim.design import root_locus as D
 
     if thesis:
         loop = D.thesis_loop()
@@ -85,14 +85,14 @@ def run_design(thesis: bool, config: str | None, settings: list[str], zeta: floa
 
 
 def _tf_dict(sys) -> dict:
-    from flightsim.design import _coeffs
+    from flightsim.design.root_locus import tf_coeffs
 
-    num, den = _coeffs(sys)
+    num, den = tf_coeffs(sys)
     return {"num": [float(c / den[0]) for c in num], "den": [float(c / den[0]) for c in den]}
 
 
 def _result(d, cfg) -> dict:
-    from flightsim.design import pole_table
+    from flightsim.design.root_locus import pole_table
 
     r = {
         "source": d.loop.source,
@@ -122,7 +122,7 @@ def _result(d, cfg) -> dict:
 
 
 def _print(r: dict) -> None:
-    from flightsim.sysid import polynomial_text
+    from flightsim.design.sysid import polynomial_text
 
     def poles(rows):
         return ", ".join(f"{p['re']:.4g}" + (f" ± {p['im']:.4g}j (zeta {p['zeta']:.3f})" if p["im"] > 0 else "")

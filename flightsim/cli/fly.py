@@ -225,7 +225,7 @@ def _print_summary(s: dict) -> None:
     con.print(t)
     con.print(f"a_z per unit pitch stick over the last {f['window_s']:.0f} s: {a['az_per_stick_fps2']:.1f} ft/s^2 "
               f"at {a['qbar_psf_mean_window']:.0f} psf")
-    from flightsim.metrics import GAIN_CAPTION
+    from flightsim.fidelity.metrics import GAIN_CAPTION
 
     t = Table(title="cueing fidelity (cab a_z against aircraft a_z, increments from 1 g)",
               caption=f"{GAIN_CAPTION}; at limit: share of frames; fault, held: frames")

@@ -15,7 +15,7 @@ import typer
 
 from flightsim.errors import FlightsimError
 
-TESTS_HELP = "heave, roll, surge_pitch, sway_roll"  # flightsim.omct.TEST_NAMES (a test checks), kept here for a fast --help
+TESTS_HELP = "heave, roll, surge_pitch, sway_roll"  # flightsim.fidelity.omct.TEST_NAMES (a test checks), kept here for a fast --help
 PLANTS = "rigid-beam, identified or lti"
 
 OMCT_EPILOG = """\b
@@ -29,7 +29,7 @@ Examples:
 def run_omct_cmd(config: str, plant: str | None, settings: list[str], tests: list[str], qbar_psf: float | None,
                  out: Path | None, as_json: bool) -> None:
     """The ``omct`` command."""
-    from flightsim import omct
+    from flightsim.fidelity import omct
     from flightsim.inputs import load_configs
     from flightsim.replay import with_plant
     from cueing.plant.config import PLANT_MODELS

@@ -169,7 +169,7 @@ def run_replay(history: str, specs: list[str], plant: str | None, settings: list
             writers.append(w)
         traces = plot_file = None
         if plot is not None:
-            from flightsim.plots import PlotTraces
+            from flightsim.fidelity.plots import PlotTraces
             from maneuvers.atomic import AtomicFile
 
             try:
@@ -192,7 +192,7 @@ def run_replay(history: str, specs: list[str], plant: str | None, settings: list
             done += chunk.n_frames
             bar(done)
         if plot is not None:
-            from flightsim.plots import comparison_plot
+            from flightsim.fidelity.plots import comparison_plot
 
             comparison_plot(traces, [c.heave.sc1 for c in cfgs], names, plot_file.file,
                             title=f"{history}: {', '.join(names)}")
@@ -216,7 +216,7 @@ def _print_summary(history, stream, run, paths, plot) -> None:
     from rich.console import Console
     from rich.table import Table
 
-    from flightsim.metrics import GAIN_CAPTION
+    from flightsim.fidelity.metrics import GAIN_CAPTION
 
     console = Console(soft_wrap=True)  # a path stays on one line (tables keep their width)
     grid = Table(title=f"replay of {history} ({stream.n_frames} frames at {1.0 / stream.dt_s:.4g} Hz)",

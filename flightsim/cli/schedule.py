@@ -41,7 +41,7 @@ def run_schedule(anchors: list[str] | None, gain: str, design_gain: str, exact: 
                  out: Path | None, plot: Path | None, as_json: bool) -> dict:
     """The ``schedule`` command; no anchors: the thesis's (the defaults of ``cueing.config.ScheduleConfig``)."""
     from flightsim.cli.common import check_output
-    from flightsim.schedule import Schedule, parse_anchor
+    from flightsim.design.schedule import Schedule, parse_anchor
 
     if anchors is None:
         from cueing.config import ScheduleConfig
@@ -76,7 +76,7 @@ def run_schedule(anchors: list[str] | None, gain: str, design_gain: str, exact: 
     from maneuvers.atomic import AtomicFile
 
     if plot is not None:
-        from flightsim.schedule import plot as draw
+        from flightsim.design.schedule import plot as draw
 
         with AtomicFile(plot) as f:
             draw(sch, f.file)

@@ -104,7 +104,7 @@ def run_sysid(source, config, settings, band, amplitude_v, duration_s, seed, rat
 
     import numpy as np
 
-    from flightsim import sysid
+    from flightsim.design import sysid
 
     most = sysid.MAX_DEN_ORDER if order is None else order
     if not 0 <= origin_zeros <= most:
@@ -180,7 +180,7 @@ def run_sysid(source, config, settings, band, amplitude_v, duration_s, seed, rat
 def _result(ident, label, truth) -> dict:
     import numpy as np
 
-    from flightsim import sysid
+    from flightsim.design import sysid
 
     fit = ident.fit
     r = {
@@ -210,7 +210,7 @@ def _result(ident, label, truth) -> dict:
 
 
 def _print(r: dict, ident) -> None:
-    from flightsim.sysid import polynomial_text
+    from flightsim.design.sysid import polynomial_text
 
     lines = [f"sysid of {r['source']}: {r['bins_used']} of {r['bins_in_band']} bins in "
              f"{r['band_hz'][0]:g}-{r['band_hz'][1]:g} Hz with coherence >= {r['coherence_min']}, "

@@ -34,7 +34,7 @@ def sweep(aircraft: str, ktas_list=SWEEP_KTAS, alt_list_ft=SWEEP_ALT_FT,
           gamma_deg: float = 0.0) -> list[dict]:
     """Trim over a grid; one dict per point with ``trimmed`` and either the
     trim result's fields or the ``reason`` it cannot trim."""
-    from flightsim.fdm import FDM
+    from flightsim.aero.fdm import FDM
 
     fdm = FDM(aircraft)
     out = []
@@ -116,7 +116,7 @@ def register(app: typer.Typer) -> None:
             return
         if ktas is None or alt_ft is None:
             raise FlightsimError("trim needs --ktas and --alt-ft (or --sweep)")
-        from flightsim.fdm import FDM
+        from flightsim.aero.fdm import FDM
 
         res = FDM(aircraft).trim(ktas, alt_ft, gamma_deg)
         if as_json:

@@ -24,7 +24,7 @@ Examples:
 def run_tune(history: str, algorithm: str, objective: str, constraints: list[str], base: str,
              params: list[str], popsize: int, maxiter: int, seed: int, out: Path | None, quiet: bool = False) -> None:
     """The ``tune`` command."""
-    from flightsim import tune as T
+    from flightsim.design import tune as T
 
     T.check_objective(objective)
     cons = [T.parse_constraint(c) for c in constraints]

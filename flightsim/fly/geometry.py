@@ -16,7 +16,9 @@ from __future__ import annotations
 
 import math
 
-A_FT = 6378137.0 / 0.3048          # WGS-84 semi-major axis
+from cueing.constants import M_PER_FT
+
+A_FT = 6378137.0 / M_PER_FT         # WGS-84 semi-major axis
 E2 = 6.69437999014e-3              # WGS-84 first eccentricity squared
 
 

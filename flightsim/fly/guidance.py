@@ -28,10 +28,10 @@ from dataclasses import dataclass, field
 import numba as nb
 import numpy as np
 
+from cueing.constants import RAD2DEG
 from cueing.core import KERNEL
 from flightsim.fly.pilot import Operator, OperatorParams, operator_step
 
-R2D = 180.0 / math.pi
 
 
 @dataclass(frozen=True)
@@ -79,7 +79,7 @@ def pilot_step(g, opp, ops, buf, noise, dx, dy, dz, vx, vy, hdot_tanker_fps, v_f
     vs_max = v_fps * g[SIN_GAMMA_MAX]
     hdot_cmd = hdot_tanker_fps + max(-vs_max, min(vs_max, g[K_Z] * dz))
     g[ALPHA_LP] += g[K_ALPHA] * (alpha_deg - g[ALPHA_LP])
-    g[THETA_CMD] = math.asin(max(-1.0, min(1.0, hdot_cmd / v_fps))) * R2D + g[ALPHA_LP]
+    g[THETA_CMD] = math.asin(max(-1.0, min(1.0, hdot_cmd / v_fps))) * RAD2DEG + g[ALPHA_LP]
     stick_pitch = -operator_step(opp[PITCH], ops[PITCH], buf[PITCH], noise[PITCH], g[THETA_CMD] - theta_deg)
     # closure: along-track error to closure speed to throttle
     ax = abs(dx)
@@ -113,7 +113,7 @@ class FormationPilot:
         self.noise = np.stack([o.noise for o in ops])
         self.g = np.zeros(N_GUIDANCE)
         self.g[[K_Z, SIN_GAMMA_MAX, K_X, A_CLOSE, V_CLOSE_MAX, K_Y, K_YD, BANK_MAX, K_TI, K_ALPHA, DT]] = (
-            gp.k_z_per_s, math.sin(gp.gamma_max_deg / R2D), gp.k_x_per_s, gp.accel_close_fps2, gp.closure_max_fps,
+            gp.k_z_per_s, math.sin(gp.gamma_max_deg / RAD2DEG), gp.k_x_per_s, gp.accel_close_fps2, gp.closure_max_fps,
             gp.k_y_deg_per_ft, gp.k_yd_deg_per_fps, gp.bank_max_deg, gp.k_ti_per_ft,
             1.0 - math.exp(-dt_s / gp.alpha_lag_s), dt_s)
         self.g[ALPHA_LP] = alpha_trim_deg

@@ -5,7 +5,7 @@ Frame k of the cueing rate (t_k = k dt): read both aircraft at t_k, compute the
 formation errors, let the pilot move stick and throttle, take the pilot-station
 specific force, roll rate and dynamic pressure, then advance the receiver
 fdm_hz/cueing_hz JSBSim steps and take the tanker's states of its steps due by
-t_k+1 (it flies ahead in a process of its own, ``flightsim.fly.tanker.TankerAhead``).
+t_k+1 (it flies ahead in a process of its own where the system forks, ``flightsim.fly.tanker.ahead``).
 
 The cueing core and its plant (which feed back on each other every frame) run
 through ``cueing.aot.run_closed_loop_chunk``, the row code a replay runs (the
@@ -45,7 +45,7 @@ from cueing.plant import N_OUT as N_PLANT_OUT
 from cueing.plant import build_plant
 from flightsim.interrupts import held
 from flightsim.errors import FlightsimError
-from flightsim.fdm import FDM, KTS_TO_FPS
+from flightsim.aero.fdm import FDM, KTS_TO_FPS
 from flightsim.fly.frame import (CAPTURE, DEPARTED, DT, ERR, FUEL_RESERVE_LBS, GROUND, H0, INSIDE, LAT0,
                                  LON0, LOST, LOST_FORMATION, N_FS, N_GEO, N_X, NO_FUEL, NO_RENDEZVOUS, NOT_FINITE, OFF_X,
                                  OFF_Y, OFF_Z, PHI, R_M, R_N_COS, RENDEZVOUS_MAX, SETTLE, STICK_P, STICK_R, THR,
@@ -53,12 +53,11 @@ from flightsim.fly.frame import (CAPTURE, DEPARTED, DT, ERR, FUEL_RESERVE_LBS, G
 from flightsim.fly.geometry import LocalFrame
 from flightsim.fly.guidance import FormationPilot
 from flightsim.fly.scenario import Scenario, frames
-from flightsim.fly.tanker import Tanker, TankerAhead, TankerStopped
-from flightsim.metrics import LimitCounter, Limits
+from flightsim.fly.tanker import Tanker, TankerStopped, ahead
+from flightsim.fidelity.metrics import LimitCounter, Limits
 from maneuvers.frames import FEEDBACK_COLUMNS, INPUT_COLUMNS, TRUTH_COLUMNS
 from maneuvers.generators import Override, parse_signal
 
-R2D = 180.0 / math.pi
 TURB_TYPE = {"none": 0, "milspec": 3, "tustin": 4}
 PILOT_STATION = INPUT_COLUMNS[1:]
 AIRCRAFT_STATE = ("lat_deg", "lon_deg", "alt_ft", "phi_deg", "theta_deg", "psi_deg", "alpha_deg", "beta_deg",
@@ -169,7 +168,7 @@ class FlightRecord:
     ``KEEP_FRAMES``, beyond that every ``stride``-th (the stride doubles as the flight
     grows). Exact over the whole flight: the metrics of the cueing core, the frames
     held per configuration and those with any axis at a command clamp or the cab at
-    a travel stop (as ``flightsim.metrics.limit_time_frac`` counts them), the capture
+    a travel stop (as ``flightsim.fidelity.metrics.limit_time_frac`` counts them), the capture
     time, the a_z moments and range; over the last ``window_s``: every frame of the
     formation error, a_z, pitch stick and q-bar.
     """
@@ -349,7 +348,7 @@ class Flight:
                                  f"(got {', '.join(sorted(models))})")
         self.S, self.PS, self.Y = closed_loop_state(len(configs), plants[0].initial_state())
         self._warm_up()
-        self.tk_ahead = TankerAhead(self.tk, TANKER_READS)
+        self.tk_ahead = ahead(self.tk, TANKER_READS)
 
     def _warm_up(self) -> None:
         """Load the compiled cueing and frame kernels now, on scratch state, so the first frame is on time."""

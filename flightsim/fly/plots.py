@@ -3,7 +3,7 @@
 - ``az.png``: the pilot-station a_z the task produced (thesis Figs. 5.2/5.3),
   with the pitch stick beneath it;
 - ``cueing.png``: aircraft against simulator and commanded against measured
-  (Figs. 5.4 and 5.6), through ``flightsim.plots.comparison_plot``;
+  (Figs. 5.4 and 5.6), through ``flightsim.fidelity.plots.comparison_plot``;
 - ``formation.png``: the rendezvous seen from the side (height against
   along-track distance, both from the formation point) and the three formation
   errors over time;
@@ -24,7 +24,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from flightsim.fly.loop import FlightRecord  # noqa: E402
-from flightsim.plots import PlotTraces, comparison_plot  # noqa: E402
+from flightsim.fidelity.plots import PlotTraces, comparison_plot  # noqa: E402
 from maneuvers.atomic import AtomicFile  # noqa: E402
 
 

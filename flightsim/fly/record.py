@@ -26,7 +26,6 @@ Messages are stamped ``log_time = start + t_s``, the start the scenario's
 from __future__ import annotations
 
 import contextlib
-import fcntl
 import multiprocessing
 import os
 import pickle
@@ -53,6 +52,7 @@ from cueing.plant import N_OUT as N_PLANT_OUT
 from flightsim import interrupts
 from flightsim.configio import to_toml
 from flightsim.errors import FlightsimError
+from flightsim.fly import processes
 from flightsim.fly.loop import (COMMAND, INTERNAL, N_ROW, PILOT_STATION, PLANT_FEEDBACK, PLANT_TRUTH, ROW_SLICES,
                                 _TOPIC_FIELDS, Block)
 from flightsim.fly.scenario import Scenario, scenario_mapping
@@ -212,16 +212,17 @@ class Recorder:
             for wr in writers:
                 wr.discard()
             raise FlightsimError(str(exc) or type(exc).__name__) from None
-        ctx = multiprocessing.get_context("fork")
-        r, w = os.pipe()                    # blocks to the writer
-        reply_r, reply_w = os.pipe()        # the writer's one reply
-        try:
-            fcntl.fcntl(w, fcntl.F_SETPIPE_SZ, self.PIPE_BYTES)
-        except OSError:
-            pass                            # the system's limit is lower: the default size works too
         rates = sc.rates
         tanker = (int(round(rates.fdm_hz / rates.cueing_hz)), int(round(rates.fdm_hz / rates.tanker_hz)),
                   rates.tanker_hz)
+        self._inline = None
+        if not processes.separate():        # one process: each block written as it comes
+            self._inline = (len(configs), writers, tanker)
+            return
+        ctx = multiprocessing.get_context("fork")
+        r, w = os.pipe()                    # blocks to the writer
+        reply_r, reply_w = os.pipe()        # the writer's one reply
+        processes.widen_pipe(w, self.PIPE_BYTES)
         self._proc = ctx.Process(target=_writer, args=(len(configs), writers, r, reply_w, (w, reply_r), tanker),
                                  name="flightsim-recorder", daemon=True)
         try:
@@ -280,6 +281,9 @@ class Recorder:
 
     def __call__(self, block: Block) -> None:
         """Send a block (its arrays' bytes: the flight reuses them) to the writer."""
+        if self._inline is not None:
+            self._write_inline(block)
+            return
         if self._fd < 0:
             return                          # the writer failed, its error raised already
         if self._replied():
@@ -287,11 +291,40 @@ class Recorder:
         self._send(BLOCK, block.k0, len(block.t_s), [np.ascontiguousarray(a) for a in (
             block.t_s, block.station, block.rows, block.cueing, block.plant)])
 
+    def _write_inline(self, block: Block) -> None:
+        nc, writers, tanker = self._inline
+        if not writers:
+            return                          # failed, its error raised already
+        try:
+            with interrupts.held():         # a block whole, as the writer process takes it
+                _write_block(writers, nc, tanker, block.k0, len(block.t_s), block.t_s, block.station, block.rows,
+                             block.cueing, block.plant)
+                self.n += len(block.t_s)
+        except Exception as exc:
+            for w in writers:
+                w.discard()
+            writers.clear()
+            raise FlightsimError(str(exc) or type(exc).__name__) from None
+
+    def _close_inline(self, stopped: str, partial: bool) -> list[Path]:
+        _, writers, _ = self._inline
+        try:
+            if self.n < 2 or not writers:
+                return []
+            meta = {"flight": {"frames": str(self.n), "stopped": stopped, "partial": str(partial).lower()}}
+            return [w.commit(meta, to=partial_path(w.path) if partial else w.path) for w in writers]
+        finally:
+            for w in writers:
+                w.discard()             # those not committed (nothing left of those that were)
+            writers.clear()
+
     def close(self, stopped: str = "", partial: bool = False) -> list[Path]:
         """Write what is queued and commit every recording, noting the frames flown and why
         the flight stopped early (none when fewer than two frames were flown); their paths.
         ``partial`` (an interrupted flight): each goes to its :func:`partial_path` instead, so
         that a complete recording of an earlier flight is never replaced by a partial one."""
+        if self._inline is not None:
+            return self._close_inline(stopped, partial)
         if self._fd < 0 or (not self._proc.is_alive() and not self._replied()):
             self._close_pipe()
             return []
@@ -349,7 +382,6 @@ def _writer(nc: int, writers: list[FrameWriter], fd: int, reply_fd: int, flight_
             tanker: tuple[int, int, float]) -> None:
     """The writer process: write each block to the files opened for it, commit or discard on request;
     ``tanker``: receiver steps a frame, receiver steps a tanker step, the tanker's rate (Hz)."""
-    n_sub, tk_every, tanker_hz = tanker
     interrupts.ignore()
     # a batch process: woken by a block, it waits for a free core rather than preempting the flight on its own
     with contextlib.suppress(OSError, AttributeError):
@@ -378,13 +410,7 @@ def _writer(nc: int, writers: list[FrameWriter], fd: int, reply_fd: int, flight_
                     size = int(np.prod(shape))
                     parts.append(flat[at:at + size].reshape(shape))
                     at += size
-                t, station, rows, cueing, plant = parts
-                extra = {topic: rows[:, ROW_SLICES[topic]] for topic in EXTRA_TOPICS if topic not in OWN_RATE_TOPICS}
-                at, t_tanker = tanker_samples(k0, m, n_sub, tk_every, tanker_hz)
-                own = {"/tanker/state": (t_tanker, rows[at, ROW_SLICES["/tanker/state"]])}
-                for i, w in enumerate(writers):
-                    # COLUMNS: t_s, station, cueing outputs, plant outputs
-                    w.write_rows(np.concatenate([t, station, cueing[i], plant[i]], axis=1), extra, own)
+                _write_block(writers, nc, tanker, k0, m, *parts)
                 unsynced += m
             elif kind == COMMIT:
                 meta, partial = pickle.loads(payload)
@@ -410,6 +436,19 @@ def _writer(nc: int, writers: list[FrameWriter], fd: int, reply_fd: int, flight_
         if not isinstance(exc, SystemExit):         # else the flight is gone or has closed the pipe
             with contextlib.suppress(OSError):
                 _answer(reply_fd, "error", str(exc) or type(exc).__name__)
+
+
+def _write_block(writers: list[FrameWriter], nc: int, tanker: tuple[int, int, float], k0: int, m: int,
+                 t, station, rows, cueing, plant) -> None:
+    """One block of ``m`` frames from frame ``k0`` to each configuration's file."""
+    n_sub, tk_every, tanker_hz = tanker
+    t, station = np.reshape(t, (m, 1)), np.reshape(station, (m, len(PILOT_STATION)))
+    extra = {topic: rows[:, ROW_SLICES[topic]] for topic in EXTRA_TOPICS if topic not in OWN_RATE_TOPICS}
+    at, t_tanker = tanker_samples(k0, m, n_sub, tk_every, tanker_hz)
+    own = {"/tanker/state": (t_tanker, rows[at, ROW_SLICES["/tanker/state"]])}
+    for i, w in enumerate(writers):
+        # COLUMNS: t_s, station, cueing outputs, plant outputs
+        w.write_rows(np.concatenate([t, station, cueing[i], plant[i]], axis=1), extra, own)
 
 
 def fly_recorded(flight, paths: list[Path], **run) -> tuple:

@@ -12,7 +12,7 @@ and how faithfully each cueing configuration reproduced it.
 - Cueing, per configuration: correlation and regression gain of the cab's a_z
   (the plant's truth) against the aircraft's, both as increments from 1 g;
   the share of frames any axis sat at a command clamp or the cab at a travel
-  stop (``flightsim.metrics.limit_time_frac``, as sweeps count it); frames
+  stop (``flightsim.fidelity.metrics.limit_time_frac``, as sweeps count it); frames
   faulted and held.
 """
 
@@ -71,7 +71,7 @@ def summarize(rec: FlightRecord, capture_ft: float) -> dict:
             "config": cfg.name,
             "corr_az": corr,
             "az_correlation": corr,  # the earlier release's key for corr_az, kept for scripts that read it
-            "gain_az_scaled": float(cfg.heave.sc1 * sxy / sxx) if sxx > 0 else math.nan,  # flightsim.metrics
+            "gain_az_scaled": float(cfg.heave.sc1 * sxy / sxx) if sxx > 0 else math.nan,  # flightsim.fidelity.metrics
             "limit_time_frac": float(rec.limit_frames[i] / max(n, 1)),
             "max_abs_theta_cmd_deg": float(d["max_abs_theta_cmd_deg"]),
             "fault_frames": int(d["frames_fault"]),

@@ -20,18 +20,18 @@ refuelling tanker on autopilot does. Its position defines the formation point.
 from __future__ import annotations
 
 import contextlib
-import fcntl
 import math
 import os
 import signal
 import struct
 import weakref
 
+from cueing.constants import D2R
 from flightsim import interrupts
+from flightsim.fly import processes
 from flightsim.errors import FlightsimError
-from flightsim.fdm import FDM, KTS_TO_FPS
+from flightsim.aero.fdm import FDM, KTS_TO_FPS
 
-D2R = math.pi / 180.0
 THETA_AUTH_DEG = 3.0
 PHI_AUTH_DEG = 5.0
 
@@ -144,8 +144,7 @@ class TankerAhead:
                 fds += os.pipe()                # the flight's start: the steps to fly
                 fds += os.pipe()                # the rows
                 go_r, go_w, r, w = fds
-                with contextlib.suppress(OSError):
-                    fcntl.fcntl(w, fcntl.F_SETPIPE_SZ, self.PIPE_BYTES)     # else the default size works too
+                processes.widen_pipe(w, self.PIPE_BYTES)
                 pid = os.fork()
                 if pid == 0:                    # the tanker's process; never returns
                     code = 1
@@ -187,6 +186,46 @@ class TankerAhead:
             n_steps -= m
             for i in range(0, m * nr, nr):
                 yield rows[i:i + nr]
+
+
+class TankerInline:
+    """:class:`TankerAhead`'s interface with the tanker stepped in the flight's own process, row by
+    row as the flight asks (a system without ``os.fork``, or ``FLIGHTSIM_SINGLE_PROCESS=1``): the
+    same rows, bit for bit."""
+
+    pid = None
+
+    def __init__(self, tanker: Tanker, reads: tuple[str, ...]) -> None:
+        self._step = tanker.step
+        self._gets = [tanker.fdm.node(p).get_double_value for p in reads]
+        self.first = [get() for get in self._gets]
+        self._flown = False
+
+    def rows(self, n_steps: int):
+        """The rows of the next ``n_steps`` steps of the tanker, each stepped as its row is asked for."""
+        if self._flown:
+            raise FlightsimError("this flight has flown: build another to fly again")
+        self._flown = True
+        return self._rows(n_steps)
+
+    def _rows(self, n_steps: int):
+        row = memoryview(bytearray(8 * len(self._gets))).cast("d")
+        for _ in range(n_steps):
+            try:
+                self._step()
+            except FlightsimError as exc:
+                raise TankerStopped(str(exc)) from None
+            for i, get in enumerate(self._gets):
+                row[i] = get()
+            yield row
+
+    def close(self) -> None:
+        pass
+
+
+def ahead(tanker: Tanker, reads: tuple[str, ...]) -> TankerAhead | TankerInline:
+    """The tanker flown ahead in its own process where the system forks (:mod:`flightsim.fly.processes`), else inline."""
+    return TankerAhead(tanker, reads) if processes.separate() else TankerInline(tanker, reads)
 
 
 _COUNT = struct.Struct("<q")

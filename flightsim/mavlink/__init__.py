@@ -16,9 +16,9 @@ not a main dependency: it installs 93 MB (every dialect, generated) and pulls
 lxml, for three commands a first flight does not use.
 """
 
+from cueing.constants import M_PER_FT  # noqa: F401  (MAVLink speaks SI; re-exported)
 from flightsim.errors import FlightsimError
 
-M_PER_FT = 0.3048            # MAVLink speaks SI
 G0_MPS2 = 9.80665            # standard gravity, m/s^2 (MAVLink's mG)
 MPS_PER_KT = 1852.0 / 3600.0
 INSTALL_HINT = "pip install 'flightsim[mavlink]' (from a clone of flightsim: pip install -e '.[mavlink]')"

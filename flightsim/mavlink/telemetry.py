@@ -113,7 +113,7 @@ class FlightTelemetry:
 
     def __init__(self, telemetry: Telemetry, frame):
         from cueing.layout import OUTPUT_NAMES
-        from flightsim.fdm import KTS_TO_FPS
+        from flightsim.aero.fdm import KTS_TO_FPS
         from flightsim.fly.loop import AIRCRAFT_STATE, PILOT_CONTROLS, PILOT_STATION, PLANT_FEEDBACK, ROW_SLICES
 
         self.tel = telemetry

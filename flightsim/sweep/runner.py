@@ -99,7 +99,7 @@ def columns(spec: SweepSpec) -> tuple[list[str], list[str]]:
     keys = ["source", config] + [a.name for a in spec.axes]
     cols = ["case", "source", "condition", config, "algorithm"] + [a.name for a in spec.axes] + list(spec.metrics)
     if spec.thesis:
-        from flightsim.report import RATING_COLUMNS
+        from flightsim.fidelity.report import RATING_COLUMNS
 
         cols += list(RATING_COLUMNS)
     return cols + ["status", "error"], keys
@@ -138,7 +138,7 @@ def row(spec: SweepSpec, cols: list[str], fields: dict, values: dict, error: str
     r = dict(fields)
     r.update({k: format_value(v) for k, v in values.items()})  # Python values: run_task's tolist()
     if spec.thesis:
-        from flightsim.report import ratings
+        from flightsim.fidelity.report import ratings
 
         r.update({k: format_value(v) for k, v in ratings(fields["preset"]).items()})
     r["status"], r["error"] = ("failed", error) if error else ("ok", "")
@@ -179,7 +179,7 @@ def run_sweep(spec: SweepSpec, out: Path, resume: bool = False, scheduler: str |
     if report and spec.thesis:
         _redo_plots(spec, sources, outcome.plots)
     if report:
-        from flightsim.report import write_report
+        from flightsim.fidelity.report import write_report
 
         outcome.files.append(write_report(spec, out, outcome.plots, sources))
     return outcome

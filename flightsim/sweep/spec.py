@@ -231,7 +231,7 @@ def _source(w: _Where, fld: str, kind: str, spec: str) -> Source:
 
 def parse_spec(data: dict[str, Any], origin: str) -> SweepSpec:
     """Check the tables of a spec file and resolve them (grid values checked against every configuration)."""
-    from flightsim.metrics import METRIC_NAMES
+    from flightsim.fidelity.metrics import METRIC_NAMES
 
     w = _Where(origin)
     for k in data:
@@ -282,7 +282,7 @@ def parse_spec(data: dict[str, Any], origin: str) -> SweepSpec:
     rated = data.get("ratings", False)
     if not isinstance(rated, bool):
         raise w.error("ratings", f"expected true or false, got {rated!r}")
-    from flightsim.tune import NUMERIC_METRICS, parse_constraint
+    from flightsim.design.tune import NUMERIC_METRICS, parse_constraint
 
     numeric = [m for m in metrics if m in NUMERIC_METRICS]
     rank = data.get("rank", RANK_METRIC if RANK_METRIC in metrics or not numeric else numeric[0])
@@ -353,7 +353,7 @@ def thesis_spec(name: str = "thesis") -> SweepSpec:
     ``thesis`` on the shipped histories (one recorded flight each), ``validation`` on fc1 and fc2
     flown at each of ``VALIDATION_SEEDS`` (turbulence, pilot remnant and sensor noise)."""
     from cueing.presets import preset_names
-    from flightsim.metrics import METRIC_NAMES
+    from flightsim.fidelity.metrics import METRIC_NAMES
 
     def presets(fc):
         return tuple(n for n in preset_names() if n.startswith(f"{fc}/"))

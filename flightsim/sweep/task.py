@@ -5,7 +5,7 @@ name and its ``name=value`` settings. :func:`run_task` builds every case's
 configuration (a case whose settings are invalid fails alone), runs the valid
 ones closed loop in the core's lockstep batch (``cueing.batch.run_closed_loop``,
 one plant layout at a time), computes the metrics of the whole block at once
-(``flightsim.metrics.run_metrics`` on ``(frames, configs)`` arrays) and returns
+(``flightsim.fidelity.metrics.run_metrics`` on ``(frames, configs)`` arrays) and returns
 one row per case; the block's outputs are dropped before the next block, so
 memory is bounded by the block size. Any other exception fails the block's
 cases with its message: a task never raises.
@@ -66,7 +66,7 @@ def recorded_columns() -> tuple[tuple[str, ...], tuple[str, ...]]:
     """The core outputs and the plant outputs a block records: the series ``run_metrics`` reads
     (the clamp and stop columns are counted by the recording driver, not recorded)."""
     from cueing.layout import OUTPUT_NAMES
-    from flightsim.metrics import SERIES_READ
+    from flightsim.fidelity.metrics import SERIES_READ
     from flightsim.replay import FEEDBACK_OUT
 
     return (tuple(c for c in SERIES_READ if c in OUTPUT_NAMES), tuple(c for c in SERIES_READ if c in FEEDBACK_OUT))
@@ -150,7 +150,7 @@ def _configs(task: Task):
 def _run(task: Task):
     from cueing.core import compile_params
     from cueing.plant import build_plant
-    from flightsim.metrics import Limits
+    from flightsim.fidelity.metrics import Limits
 
     good, results = _configs(task)
     if not good:
@@ -177,7 +177,7 @@ def _run(task: Task):
             row.update({m: cols[m][i] for m in task.metrics})
             results.append(CaseResult(c.index, row))
         if task.plots:
-            from flightsim.report import time_history_pngs
+            from flightsim.fidelity.report import time_history_pngs
 
             titles = [f"{c.config} ({cfg.heave.algorithm}, {task.source})" for c, cfg in group]
             plots.update(zip([c.index for c, _ in group], time_history_pngs(u["t_s"], tr, titles)))
@@ -208,12 +208,12 @@ def free_buffers() -> None:
 def run_block(P, PP, PS0, inputs: dict, dt_s: float, metrics, limits, want_traces: bool = False,
               parallel: bool | None = None):
     """Closed-loop run of the rows of P over ``inputs``: each row's ``metrics`` (``limits``: the rows'
-    ``flightsim.metrics.Limits``), and with ``want_traces`` the series the time-history plots draw;
+    ``flightsim.fidelity.metrics.Limits``), and with ``want_traces`` the series the time-history plots draw;
     ``parallel`` as ``cueing.batch.run_closed_loop_recording``'s (the metrics' too)."""
     from cueing.batch import record_offsets, run_closed_loop_recording
     from cueing.constants import G_FPS2
     from cueing.layout import OUTPUT_NAMES
-    from flightsim.metrics import limit_bounds, run_metrics
+    from flightsim.fidelity.metrics import limit_bounds, run_metrics
     from flightsim.replay import FEEDBACK_OUT
     from maneuvers.frames import INPUT_COLUMNS
 

@@ -10,8 +10,8 @@ FC II), never of flights.
 
 Sign: rho > 0 means the metric agrees with the pilot. The ratings run from 1 (best) to 5, except
 amplitude, which runs from 1 "no motion experienced" to 5 "at least twice that expected" (thesis
-Fig. 5.1): for the six others the metric enters as its *badness* (``flightsim.report.badness``:
-larger = worse by the direction fixed in ``flightsim.report.BETTER``, before any rating was looked
+Fig. 5.1): for the six others the metric enters as its *badness* (``flightsim.fidelity.report.badness``:
+larger = worse by the direction fixed in ``flightsim.fidelity.report.BETTER``, before any rating was looked
 at), so rho > 0 is "worse by the metric, worse by the pilot"; for amplitude it enters as its value,
 so rho > 0 is "larger metric, more motion felt".
 
@@ -57,7 +57,7 @@ def own_condition(preset: str) -> str:
 def _rated_means(rows: list[dict[str, str]], metrics) -> dict[str, dict[str, dict]]:
     """condition -> preset -> {"ratings": {attribute: r}, "values": {metric: mean over its sources}, "n": sources}:
     the ok rows of rated presets on their own condition."""
-    from flightsim.report import number
+    from flightsim.fidelity.report import number
 
     acc: dict[str, dict[str, dict]] = {}
     for r in rows:
@@ -111,8 +111,8 @@ def rank_correlation(x, y, idx: np.ndarray, level: float = CI_LEVEL) -> dict:
 
 def validate(rows: list[dict[str, str]], metrics) -> list[dict]:
     """The rows of validation.csv (``COLUMNS``) for the results rows ``rows``: condition x attribute x metric."""
-    from flightsim.report import badness
-    from flightsim.tune import NUMERIC_METRICS
+    from flightsim.fidelity.report import badness
+    from flightsim.design.tune import NUMERIC_METRICS
 
     metrics = [m for m in metrics if m in NUMERIC_METRICS or m == "fidelity"]
     out = []
@@ -145,7 +145,7 @@ def _fmt(v) -> str:
 
 def write_validation(out: Path, metrics) -> Path:
     """``out/validation.csv`` from ``out/results.csv`` (atomically); returns its path."""
-    from flightsim.report import read_rows
+    from flightsim.fidelity.report import read_rows
     from maneuvers.atomic import AtomicFile
 
     _, rows = read_rows(out / "results.csv")

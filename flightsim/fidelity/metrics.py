@@ -34,7 +34,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from cueing.constants import G_FPS2
+from cueing.constants import G_FPS2, M_PER_FT
 
 METRIC_NAMES = (
     "corr_az", "gain_az_scaled", "lag_az_ms", "corr_cmd_meas", "meas_over_cmd", "gain_1rad", "phase_1rad_deg",
@@ -50,7 +50,6 @@ METRIC_NAMES = (
 
 FIDELITY_LEVELS = ("high", "medium", "low")
 
-M_PER_FT = 0.3048
 PERCEPTION_THRESHOLD_MPS2 = 0.17
 """Lowest linear-acceleration threshold the thesis quotes (Section 2.2: 0.17 to 0.28 m/s^2)."""
 
@@ -637,11 +636,11 @@ def run_metrics(table: Mapping[str, np.ndarray], dt_s: float, limits: Limits | N
     the commanded pitch.
 
     ``compiled``: the per-configuration sums, correlations and counts by
-    ``flightsim.batch_metrics`` (numba, one pass per configuration, all cores;
+    ``flightsim.fidelity.batch_metrics`` (numba, one pass per configuration, all cores;
     loads the JIT) when the table is a closed-loop batch (every column of
     ``SERIES_READ``, a shared aircraft input), else numpy; both give the same
     metrics to rounding; ``parallel=False`` keeps that path on this thread
-    (``flightsim.batch_metrics.reductions``). ``frames_at_limit``: each run's count of frames at a
+    (``flightsim.fidelity.batch_metrics.reductions``). ``frames_at_limit``: each run's count of frames at a
     clamp or stop, as :func:`limit_time_frac` counts them (a sweep's recording
     driver counts them: ``limit_bounds``), so the table needs only the columns
     of ``SERIES_READ``.
@@ -726,10 +725,10 @@ def _reductions(x, y, cmd, meas, pitch, dt_s: float) -> dict:
 
 
 def _compiled_reductions(table, x, dt_s: float, parallel: bool | None) -> dict:
-    """:func:`_reductions` by ``flightsim.batch_metrics`` (a closed-loop batch)."""
+    """:func:`_reductions` by ``flightsim.fidelity.batch_metrics`` (a closed-loop batch)."""
     from scipy import signal
 
-    from flightsim import batch_metrics as B
+    from flightsim.fidelity import batch_metrics as B
 
     rows = {k: _cols(v) for k, v in table.items()}
     t_n = rows["az_cab_fps2"].shape[1]

@@ -47,6 +47,7 @@ import math
 
 import numpy as np
 
+from cueing.constants import G_FPS2, RAD2DEG
 from flightsim.errors import FlightsimError
 
 THESIS_ZETA = 0.707  # Sec. 4.2.4: "a damping ratio of 0.707"
@@ -60,7 +61,7 @@ MINREAL_TOL = 1e-6  # relative distance at which a pole and a zero count as one 
 RAY_IM_TOL = 1e-7  # relative imaginary part below which a root r of the ray polynomial is real
 
 # ClassicalPI.m, as printed
-THESIS_K = (0.1 / 50.0, -180.0 / math.pi / 12.0, -0.04, 2.0, 32.174)
+THESIS_K = (0.1 / 50.0, -RAD2DEG / 12.0, -0.04, 2.0, G_FPS2)
 THESIS_HP = ([0.15, 0.0], [0.15, 1.0])
 THESIS_HXY = ([6500.0, 0.0], [1.0, 99.0, 6500.0, 200500.0, 4101000.0])
 THESIS_LP = ([1.0], [0.333, 1.0])
@@ -130,7 +131,7 @@ def config_loop(cfg, in_band: bool = True) -> Loop:
     Both continuous, whatever the frame time.
     """
     ct = _control()
-    from cueing.constants import G_FPS2, R2D
+    from cueing.constants import R2D
     from cueing.plant import build_plant
 
     if in_band:
@@ -158,7 +159,7 @@ def config_loop(cfg, in_band: bool = True) -> Loop:
 def _normalise(raw, source: str) -> Loop:
     ct = _control()
     reduced = ct.minreal(raw, tol=MINREAL_TOL, verbose=False)
-    num, den = _coeffs(reduced)
+    num, den = tf_coeffs(reduced)
     if abs(den[-1]) <= 1e-12 * np.max(np.abs(den)):
         raise FlightsimError(f"{source}: the loop keeps a pole at the origin after cancellation, so it has no "
                              "final value (eq. 4.8); a fitted plant needs its zeros at s = 0 exactly "
@@ -169,7 +170,7 @@ def _normalise(raw, source: str) -> Loop:
     return Loop(raw, reduced, reduced, 0.0, "none: a zero at the origin remains, the final value is 0", source)
 
 
-def _coeffs(sys) -> tuple[np.ndarray, np.ndarray]:
+def tf_coeffs(sys) -> tuple[np.ndarray, np.ndarray]:
     num = np.atleast_1d(np.squeeze(np.asarray(sys.num[0][0], float)))
     den = np.atleast_1d(np.squeeze(np.asarray(sys.den[0][0], float)))
     return np.trim_zeros(num, "f"), np.trim_zeros(den, "f")
@@ -182,7 +183,7 @@ def gains_at_damping(sys, zeta: float) -> list[tuple[float, complex]]:
     where Im(D(r u) conj(N(r u))) = 0; that polynomial in r is solved and the
     positive real roots with K > 0 kept.
     """
-    num, den = _coeffs(sys)
+    num, den = tf_coeffs(sys)
     u = complex(-zeta, math.sqrt(1.0 - zeta * zeta))
     n, m = len(den) - 1, len(num) - 1
     d_r = np.array([den[i] * u ** (n - i) for i in range(n + 1)])

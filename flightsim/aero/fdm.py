@@ -27,11 +27,10 @@ import jsbsim
 import numpy as np
 
 import aircraft
+from cueing.constants import M_PER_FT, RAD2DEG
 from flightsim.errors import FlightsimError
 
-G_FPS2 = 32.174
-KTS_TO_FPS = 1852.0 / 0.3048 / 3600.0
-RAD_TO_DEG = 180.0 / math.pi
+KTS_TO_FPS = 1852.0 / M_PER_FT / 3600.0
 
 JSBSIM_ROOT = Path(jsbsim.get_default_root_dir())
 
@@ -240,7 +239,7 @@ class PilotStation:
         v[0] = self._ax()
         v[1] = self._ay()
         v[2] = self._az()
-        v[3] = self._p() * RAD_TO_DEG
+        v[3] = self._p() * RAD2DEG
         v[4] = self._qbar()
         return v
 

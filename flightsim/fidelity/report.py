@@ -76,25 +76,25 @@ def number(v: str) -> float:
 
 
 def badness(metric: str, v: float) -> float:
-    """A number that grows as the metric gets worse: ``flightsim.tune.score``'s minimisation form (errors
+    """A number that grows as the metric gets worse: ``flightsim.design.tune.score``'s minimisation form (errors
     as they are, correlations negated, lags and phases by magnitude, gains as |ln g|), the fidelity region
     negated (high is best); nan stays nan."""
     if math.isnan(v):
         return math.nan
     if metric == "fidelity":
         return -v
-    from flightsim.tune import score
+    from flightsim.design.tune import score
 
     return float(score(metric, v))
 
 
 def ranked(rows: list[dict[str, str]], metric: str, constraints=()) -> list[tuple[dict[str, str], bool]]:
-    """``rows`` best first by ``metric`` under ``constraints`` (``flightsim.tune`` syntax, e.g.
+    """``rows`` best first by ``metric`` under ``constraints`` (``flightsim.design.tune`` syntax, e.g.
     ``limit_time_frac<=0.01``), each with whether it meets them: every case that meets them ranks
     ahead of every case that does not (those by their total violation, then by the metric)."""
     import numpy as np
 
-    from flightsim.tune import parse_constraint
+    from flightsim.design.tune import parse_constraint
 
     cons = [parse_constraint(c) for c in constraints]
 
@@ -539,7 +539,7 @@ def write_report(spec, out: Path, plots: dict, sources: dict) -> Path:
                          f"{1.0 / s.dt_s:.4g} Hz, {kind}{'; ' + html.escape(s.note) if s.note else ''}</li>")
     parts = [f"<h1>flightsim sweep: {html.escape(spec.name)}</h1>",
              f"<p>{len(rows)} cases, {len(failed)} failed. Plant: {html.escape(spec.plant or 'each configuration’s own')}."
-             " Metrics: <code>flightsim.metrics</code>.</p><ul>" + "".join(src_notes) + "</ul>"]
+             " Metrics: <code>flightsim.fidelity.metrics</code>.</p><ul>" + "".join(src_notes) + "</ul>"]
     if failed:
         parts.append("<h2>Failed cases</h2>" + _table(["case", "error"], [[html.escape(r["case"]), html.escape(r["error"])]
                                                                             for r in failed[:50]]))

@@ -1,4 +1,4 @@
-"""The per-configuration reductions of ``flightsim.metrics.run_metrics``, compiled: one pass per configuration.
+"""The per-configuration reductions of ``flightsim.fidelity.metrics.run_metrics``, compiled: one pass per configuration.
 
 A sweep evaluates every metric of thousands of configurations; in numpy each
 reduction is its own pass over a (configurations, frames) block, with a

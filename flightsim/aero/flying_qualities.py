@@ -46,7 +46,8 @@ import numpy as np
 from scipy import optimize, signal
 
 from flightsim.errors import FlightsimError
-from flightsim.fdm import FDM, G_FPS2, RAD_TO_DEG
+from cueing.constants import G_FPS2, RAD2DEG
+from flightsim.aero.fdm import FDM
 
 # MIL-F-8785C (5 Nov 1980) limits used here, Level 1.
 SP_ZETA_CAT_A = (0.35, 1.30)        # Table IV, Categories A and C
@@ -63,12 +64,12 @@ FCS_ON = {"f18": ("fcs/cas-enable", 1.0), "f16": ("fcs/fbw-override", 0.0)}
 
 # Recorded signals: name -> (property, scale).
 SIGNALS = {
-    "q_dps": ("velocities/q-rad_sec", RAD_TO_DEG),
+    "q_dps": ("velocities/q-rad_sec", RAD2DEG),
     "alpha_deg": ("aero/alpha-deg", 1.0),
     "theta_deg": ("attitude/theta-deg", 1.0),
     "nz_g": ("accelerations/Nz", 1.0),
     "az_fps2": ("accelerations/a-pilot-z-ft_sec2", 1.0),
-    "p_dps": ("velocities/p-rad_sec", RAD_TO_DEG),
+    "p_dps": ("velocities/p-rad_sec", RAD2DEG),
     "phi_deg": ("attitude/phi-deg", 1.0),
     "beta_deg": ("aero/beta-deg", 1.0),
     "vt_fps": ("velocities/vt-fps", 1.0),

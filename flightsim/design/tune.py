@@ -1,6 +1,6 @@
 """Automatic tuning of a cueing configuration on a history: the thesis's 120 trial flights as a search.
 
-``tune`` minimises one objective metric (``flightsim.metrics``) under
+``tune`` minimises one objective metric (``flightsim.fidelity.metrics``) under
 constraints on others, over bounded parameters of the heave channel, with
 ``scipy.optimize.differential_evolution``: a global, derivative-free search
 (the metrics of a closed-loop run with clamps are not smooth in the
@@ -29,7 +29,7 @@ import numpy as np
 
 from cueing.config import CueingConfig
 from flightsim.errors import FlightsimError
-from flightsim.metrics import METRIC_NAMES
+from flightsim.fidelity.metrics import METRIC_NAMES
 
 SEARCH = {
     "AF1": (("heave.kp", 0.1, 10.0), ("heave.tau_il_s", 0.02, 6.0)),
@@ -156,7 +156,7 @@ class Evaluator:
         from cueing.batch import run_closed_loop
         from cueing.core import compile_params
         from cueing.layout import N_METRICS, N_OUTPUTS, OUTPUT_NAMES
-        from flightsim.metrics import Limits, run_metrics
+        from flightsim.fidelity.metrics import Limits, run_metrics
         from flightsim.replay import FEEDBACK_OUT
 
         cfgs = [self.config(r) for r in rows]

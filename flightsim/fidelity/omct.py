@@ -131,7 +131,7 @@ def _run(cfg: CueingConfig, test: OmctTest, omega_rad_s: float, qbar_psf: float,
     from cueing.layout import N_METRICS, N_OUTPUTS, OUTPUT_NAMES
     from cueing.plant import build_plant
     from maneuvers.frames import INPUT_COLUMNS
-    from flightsim.metrics import Limits, limit_time_frac
+    from flightsim.fidelity.metrics import Limits, limit_time_frac
     from flightsim.replay import FEEDBACK_OUT
 
     k0 = int(round(SINE_START_S / dt_s))

@@ -32,11 +32,11 @@ import math
 import numba as nb
 import numpy as np
 
+from cueing.constants import RAD2DEG
 from cueing.core import KERNEL
-from flightsim.fdm import KTS_TO_FPS
+from flightsim.aero.fdm import KTS_TO_FPS
 from flightsim.fly.guidance import PHI_CMD, THETA_CMD, VX_CMD, pilot_step
 
-R2D = 180.0 / math.pi
 ALPHA_MAX_DEG, ALPHA_MIN_DEG, BANK_MAX_DEG, KTAS_MIN = 25.0, -10.0, 90.0, 100.0
 GROUND_CLEARANCE_FT = 50.0
 FUEL_RESERVE_LBS = 100.0           # below this the receiver is out of fuel: the flight stops
@@ -55,17 +55,22 @@ X_NAMES = (
 N_X = len(X_NAMES)
 
 # the fixed data of the flight: local frame, formation point and limits
-(LAT0, LON0, H0, R_M, R_N_COS, OFF_X, OFF_Y, OFF_Z, CAPTURE, LOST, RENDEZVOUS_MAX, SETTLE, THR_TRIM, DT) = range(14)
-N_GEO = 14
+GEO_NAMES = ("lat0_rad", "lon0_rad", "h0_ft", "r_m_ft_per_rad", "r_n_cos_ft_per_rad", "off_x_ft", "off_y_ft",
+             "off_z_ft", "capture_ft", "lost_ft", "rendezvous_max_ft", "settle_frames", "throttle_trim", "dt_s")
+(LAT0, LON0, H0, R_M, R_N_COS, OFF_X, OFF_Y, OFF_Z, CAPTURE, LOST, RENDEZVOUS_MAX, SETTLE, THR_TRIM,
+ DT) = range(len(GEO_NAMES))
+N_GEO = len(GEO_NAMES)
 # what a frame leaves: the controls, the largest error, in formation now / ever
-STICK_P, STICK_R, THR, ERR, INSIDE, CAPTURED = range(6)
-N_FS = 6
+FS_NAMES = ("pitch_stick", "roll_stick", "throttle", "err_max_ft", "inside", "captured")
+STICK_P, STICK_R, THR, ERR, INSIDE, CAPTURED = range(len(FS_NAMES))
+N_FS = len(FS_NAMES)
 # statuses
 FLYING, NOT_FINITE, GROUND, DEPARTED, NO_FUEL, LOST_FORMATION, NO_RENDEZVOUS = range(7)
 
 
 # the parts of the flat buffer frame() runs on, in order
-W_X, W_GEO, W_FS, W_G, W_OPP, W_OPS, W_BUF, W_NOISE, W_T, W_U, W_ROWS = range(11)
+W_NAMES = ("x", "geo", "fs", "g", "opp", "ops", "buf", "noise", "t_s", "u", "rows")
+W_X, W_GEO, W_FS, W_G, W_OPP, W_OPS, W_BUF, W_NOISE, W_T, W_U, W_ROWS = range(len(W_NAMES))
 
 
 def work_buffer(parts: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
@@ -110,7 +115,7 @@ def frame_step(x, geo, g, opp, ops, buf, noise, fs, k, u, rows, j):
     dx, dy, dz = rn - tn - geo[OFF_X], re - te - geo[OFF_Y], rd - td - geo[OFF_Z]
     vx, vy = x[VN] - x[T_VN], x[VE] - x[T_VE]
     vt, alpha = x[VT], x[ALPHA]
-    th_deg, ph_deg = x[THETA] * R2D, x[PHI] * R2D
+    th_deg, ph_deg = x[THETA] * RAD2DEG, x[PHI] * RAD2DEG
     err = max(abs(dx), abs(dy), abs(dz))
     fs[ERR] = err
     if not (math.isfinite(vt) and math.isfinite(dz) and math.isfinite(alpha)):
@@ -135,10 +140,10 @@ def frame_step(x, geo, g, opp, ops, buf, noise, fs, k, u, rows, j):
     else:
         sp, sr, thr = pilot_step(g, opp, ops, buf, noise, dx, dy, dz, vx, vy, x[T_HDOT], vt, alpha, th_deg, ph_deg)
     fs[STICK_P], fs[STICK_R], fs[THR] = sp, sr, thr
-    u[j, 0], u[j, 1], u[j, 2], u[j, 3], u[j, 4] = x[AX], x[AY], x[AZ], x[P] * R2D, x[QBAR]
-    vals = (x[LAT] * R2D, x[LON] * R2D, x[H], ph_deg, th_deg, x[PSI] * R2D, alpha, x[BETA],
-            vt / KTS_TO_FPS, x[VC], x[MACH], -x[NZ], x[HDOT], x[Q] * R2D, x[R] * R2D, x[FUEL],
-            x[T_LAT] * R2D, x[T_LON] * R2D, x[T_H], x[T_PHI] * R2D, x[T_THETA] * R2D, x[T_PSI] * R2D,
+    u[j, 0], u[j, 1], u[j, 2], u[j, 3], u[j, 4] = x[AX], x[AY], x[AZ], x[P] * RAD2DEG, x[QBAR]
+    vals = (x[LAT] * RAD2DEG, x[LON] * RAD2DEG, x[H], ph_deg, th_deg, x[PSI] * RAD2DEG, alpha, x[BETA],
+            vt / KTS_TO_FPS, x[VC], x[MACH], -x[NZ], x[HDOT], x[Q] * RAD2DEG, x[R] * RAD2DEG, x[FUEL],
+            x[T_LAT] * RAD2DEG, x[T_LON] * RAD2DEG, x[T_H], x[T_PHI] * RAD2DEG, x[T_THETA] * RAD2DEG, x[T_PSI] * RAD2DEG,
             x[T_VT] / KTS_TO_FPS, x[T_HDOT],
             dx, dy, dz, vx, vy, x[T_HDOT] - x[HDOT], inside,
             sp, sr, thr, g[THETA_CMD], g[PHI_CMD], g[VX_CMD])

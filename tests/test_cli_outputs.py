@@ -12,7 +12,9 @@ from pathlib import Path
 
 import pytest
 
-from flightsim.cli import _user_path, check_output, main
+from flightsim.cli import main
+from flightsim.cli.app import _user_path
+from flightsim.cli.common import check_output
 from flightsim.errors import FlightsimError
 from maneuvers.atomic import TMP_MARK, temp_path
 
@@ -64,15 +66,15 @@ CASES = [
     (["replay", "fc1", "-c", "final", "-c", "fc1/af1-1", "--out", "{}/runs"], "--out", "flightsim.replay.Replay"),
     (["replay", "fc1", "--plot", "{}/r.png"], "--plot", "flightsim.replay.Replay"),
     (["sweep", "thesis", "--out", "{}/sweep"], "--out", "flightsim.sweep.runner.run_sweep"),
-    (["tune", "--out", "{}/t.toml"], "--out", "flightsim.tune.tune"),
-    (["sysid", "--out", "{}/s.toml"], "--out", "flightsim.sysid.excite_plant"),
-    (["sysid", "--plot", "{}/s.png"], "--plot", "flightsim.sysid.excite_plant"),
-    (["sysid", "--record", "{}/s.csv"], "--record", "flightsim.sysid.excite_plant"),
-    (["design", "--plot", "{}/d.png"], "--plot", "flightsim.design.design"),
-    (["schedule", "--out", "{}/k.toml"], "--out", "flightsim.schedule.Schedule"),
-    (["schedule", "--plot", "{}/k.png"], "--plot", "flightsim.schedule.Schedule"),
-    (["omct", "--out", "{}/omct"], "--out", "flightsim.omct.run_omct"),
-    (["maneuver", "step", "-p", "amplitude=1", "--out", "{}/m.csv"], "--out", "flightsim.cli_maneuver.build"),
+    (["tune", "--out", "{}/t.toml"], "--out", "flightsim.design.tune.tune"),
+    (["sysid", "--out", "{}/s.toml"], "--out", "flightsim.design.sysid.excite_plant"),
+    (["sysid", "--plot", "{}/s.png"], "--plot", "flightsim.design.sysid.excite_plant"),
+    (["sysid", "--record", "{}/s.csv"], "--record", "flightsim.design.sysid.excite_plant"),
+    (["design", "--plot", "{}/d.png"], "--plot", "flightsim.design.root_locus.design"),
+    (["schedule", "--out", "{}/k.toml"], "--out", "flightsim.design.schedule.Schedule"),
+    (["schedule", "--plot", "{}/k.png"], "--plot", "flightsim.design.schedule.Schedule"),
+    (["omct", "--out", "{}/omct"], "--out", "flightsim.fidelity.omct.run_omct"),
+    (["maneuver", "step", "-p", "amplitude=1", "--out", "{}/m.csv"], "--out", "flightsim.cli.maneuver.build"),
     (["import", "no-such.tlog", "--out", "{}/h.csv"], "--out", "flightsim.mavlink.require_pymavlink"),
 ]
 

@@ -160,8 +160,9 @@ def test_a_signal_between_a_temporary_and_its_writer_leaves_nothing(tmp_path, lo
     """The signal's exception raised just after a temporary is created, before the writer that owns
     it has entered its try (a window no subprocess timing hits reliably): the run still ends with
     nothing written."""
-    import maneuvers.io as io_mod
-    from flightsim.cli import Stopped, main
+    import maneuvers.io.files as io_mod
+    from flightsim.cli import main
+    from flightsim.interrupts import Stopped
     from maneuvers.atomic import AtomicFile
 
     class SignalledAfterCreating(AtomicFile):
@@ -180,13 +181,13 @@ def test_a_signal_between_a_temporary_and_its_writer_leaves_nothing(tmp_path, lo
 def test_a_signal_the_instant_the_handlers_are_in_place_is_one_line_and_130(monkeypatch, capsys):
     """The signal of the first test at its earliest, made certain: it lands on the bytecode right after
     the handler is installed (under load the process can be descheduled there), before any command."""
-    from flightsim import cli
+    from flightsim import cli, interrupts
 
     install = signal.signal
 
     def install_then_interrupt(sig, handler):
         old = install(sig, handler)
-        if sig == signal.SIGTERM and handler is cli._on_signal:
+        if sig == signal.SIGTERM and handler is interrupts._on_signal:
             os.kill(os.getpid(), signal.SIGINT)
         return old
 

@@ -1,4 +1,4 @@
-"""flightsim.omct against configurations whose response is known analytically, and the omct command."""
+"""flightsim.fidelity.omct against configurations whose response is known analytically, and the omct command."""
 
 import csv
 import json
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from cueing.presets import load_config
-from flightsim import omct as O
+from flightsim.fidelity import omct as O
 from flightsim.cli import main
 
 DT = O.DT_S
@@ -84,7 +84,7 @@ def test_tilt_off_gives_no_response():
 
 
 def test_cli_help_lists_the_tests():
-    from flightsim import cli_omct
+    from flightsim.cli import omct as cli_omct
 
     assert cli_omct.TESTS_HELP == ", ".join(O.TEST_NAMES)
 

@@ -5,7 +5,7 @@ Frame k of the cueing rate (t_k = k dt): read both aircraft at t_k, compute the
 formation errors, let the pilot move stick and throttle, take the pilot-station
 specific force, roll rate and dynamic pressure, then advance the receiver
 fdm_hz/cueing_hz JSBSim steps and take the tanker's states of its steps due by
-t_k+1 (it flies ahead in a process of its own, ``flightsim.fly.tanker.TankerAhead``).
+t_k+1 (it flies ahead in a process of its own where the system forks, ``flightsim.fly.tanker.ahead``).
 
 The cueing core and its plant (which feed back on each other every frame) run
 through ``cueing.aot.run_closed_loop_chunk``, the row code a replay runs (the
@@ -30,9 +30,7 @@ of fuel, or the formation is lost (see ``Formation``).
 
 from __future__ import annotations
 
-import contextlib
 import math
-import signal
 import struct
 import time
 from dataclasses import dataclass
@@ -45,8 +43,9 @@ from cueing.core import compile_params
 from cueing.layout import METRIC_NAMES, N_METRICS, N_OUTPUTS, OUTPUT_NAMES
 from cueing.plant import N_OUT as N_PLANT_OUT
 from cueing.plant import build_plant
+from flightsim.interrupts import held
 from flightsim.errors import FlightsimError
-from flightsim.fdm import FDM, KTS_TO_FPS
+from flightsim.aero.fdm import FDM, KTS_TO_FPS
 from flightsim.fly.frame import (CAPTURE, DEPARTED, DT, ERR, FUEL_RESERVE_LBS, GROUND, H0, INSIDE, LAT0,
                                  LON0, LOST, LOST_FORMATION, N_FS, N_GEO, N_X, NO_FUEL, NO_RENDEZVOUS, NOT_FINITE, OFF_X,
                                  OFF_Y, OFF_Z, PHI, R_M, R_N_COS, RENDEZVOUS_MAX, SETTLE, STICK_P, STICK_R, THR,
@@ -54,12 +53,11 @@ from flightsim.fly.frame import (CAPTURE, DEPARTED, DT, ERR, FUEL_RESERVE_LBS, G
 from flightsim.fly.geometry import LocalFrame
 from flightsim.fly.guidance import FormationPilot
 from flightsim.fly.scenario import Scenario, frames
-from flightsim.fly.tanker import Tanker, TankerAhead, TankerStopped
-from flightsim.metrics import LimitCounter, Limits
+from flightsim.fly.tanker import Tanker, TankerStopped, ahead
+from flightsim.fidelity.metrics import LimitCounter, Limits
 from maneuvers.frames import FEEDBACK_COLUMNS, INPUT_COLUMNS, TRUTH_COLUMNS
 from maneuvers.generators import Override, parse_signal
 
-R2D = 180.0 / math.pi
 TURB_TYPE = {"none": 0, "milspec": 3, "tustin": 4}
 PILOT_STATION = INPUT_COLUMNS[1:]
 AIRCRAFT_STATE = ("lat_deg", "lon_deg", "alt_ft", "phi_deg", "theta_deg", "psi_deg", "alpha_deg", "beta_deg",
@@ -107,24 +105,6 @@ _INSIDE = _FE + FORMATION_ERROR.index("in_formation")
 _PC = ROW_SLICES["/pilot/controls"].start + PILOT_CONTROLS.index("pitch_stick")
 _AZ, _QBAR = PILOT_STATION.index("az_fps2"), PILOT_STATION.index("qbar_psf")
 _HELD = OUTPUT_NAMES.index("input_held")
-
-
-_INTERRUPTS = {signal.SIGINT, signal.SIGTERM}
-
-
-@contextlib.contextmanager
-def signals_held():
-    """SIGINT and SIGTERM held back inside the block, delivered at its end: an interrupt lands
-    before or after what the block does (a step of the plant, a block handed on), never inside."""
-    held = None
-    try:
-        held = signal.pthread_sigmask(signal.SIG_BLOCK, _INTERRUPTS)
-        yield
-    finally:
-        if held is None:
-            signal.pthread_sigmask(signal.SIG_UNBLOCK, _INTERRUPTS)
-        else:
-            signal.pthread_sigmask(signal.SIG_SETMASK, held)
 
 
 def _why(status: int, x: np.ndarray, fs: np.ndarray, t_s: float) -> str:
@@ -188,7 +168,7 @@ class FlightRecord:
     ``KEEP_FRAMES``, beyond that every ``stride``-th (the stride doubles as the flight
     grows). Exact over the whole flight: the metrics of the cueing core, the frames
     held per configuration and those with any axis at a command clamp or the cab at
-    a travel stop (as ``flightsim.metrics.limit_time_frac`` counts them), the capture
+    a travel stop (as ``flightsim.fidelity.metrics.limit_time_frac`` counts them), the capture
     time, the a_z moments and range; over the last ``window_s``: every frame of the
     formation error, a_z, pitch stick and q-bar.
     """
@@ -368,7 +348,7 @@ class Flight:
                                  f"(got {', '.join(sorted(models))})")
         self.S, self.PS, self.Y = closed_loop_state(len(configs), plants[0].initial_state())
         self._warm_up()
-        self.tk_ahead = TankerAhead(self.tk, TANKER_READS)
+        self.tk_ahead = ahead(self.tk, TANKER_READS)
 
     def _warm_up(self) -> None:
         """Load the compiled cueing and frame kernels now, on scratch state, so the first frame is on time."""
@@ -457,7 +437,7 @@ class Flight:
             u = U[j0:j]
             oc, fc = (o_c, f_c) if j - j0 == cue_every else (np.empty((nc, j - j0, N_OUTPUTS)),
                                                              np.empty((nc, j - j0, N_PLANT_OUT)))
-            with signals_held():                # an interrupt after the step would have the last flush redo it
+            with held():                # an interrupt after the step would have the last flush redo it
                 if mangen is not None:
                     mangen.apply(t_b[j0:j], u)
                 step(P, PP, S, PS, Y, u, oc, fc, M, k0 + j0)
@@ -467,7 +447,7 @@ class Flight:
         def flush(j: int) -> None:
             """The block's first j frames to the observers (each gets it once, however an interrupt falls)."""
             nonlocal k0, cued
-            with signals_held():
+            with held():
                 cue(j)
                 if j:
                     block = Block(k0, t_b[:j], U[:j], rows[:j], O[:, :j], F[:, :j])

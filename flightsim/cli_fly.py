@@ -43,6 +43,11 @@ def fly_cmd(
     platform_timeout_s: Annotated[float, typer.Option(
         metavar="S", help="No feedback from the networked base for this long: the link is lost and the commands "
                           "fade to neutral.")] = 0.5,
+    platform_wait_s: Annotated[Optional[float], typer.Option(
+        metavar="S", help="Longest a frame waits for the networked base's sample before riding through on the "
+                          "plant model's prediction. [default: 0.1; under --realtime half a frame]")] = None,
+    key_file: Annotated[Optional[str], typer.Option(
+        metavar="PATH", help="Sign the --platform link with this key (the base's; mode 0600).")] = None,
 ) -> None:
     """Fly the thesis's tanker-formation task (Section 5.3.2) with the cueing core and motion base in the loop."""
     if mavlink is not None or platform is not None:
@@ -57,6 +62,15 @@ def fly_cmd(
             check_url(platform, ("udpout",), "--platform")
             if config is not None and len(config) > 1:
                 raise FlightsimError("--platform: one networked base flies one configuration, not several")
+    if key_file is not None and platform is None:
+        raise FlightsimError("--key-file: signs the --platform link; give --platform too")
+    if platform_wait_s is not None and not 0 <= platform_wait_s <= 10:
+        raise FlightsimError(f"--platform-wait-s: must be from 0 to 10 s, got {platform_wait_s:g}")
+    platform_key = None
+    if key_file is not None:
+        from flightsim.mavlink.link import read_key
+
+        platform_key = read_key(key_file)
     from cueing.errors import ConfigError
     from cueing.presets import load_config
     from flightsim.fly.scenario import load_scenario
@@ -102,7 +116,9 @@ def fly_cmd(
     if not sc.tanker.refuel and sc.duration_s > (endurance := flight.endurance_s()):
         raise FlightsimError(f"duration_s: {sc.duration_s:g} s is beyond the receiver's fuel (it lasts at most "
                              f"{endurance:.0f} s, at its trimmed fuel flow); set [tanker] refuel = true or fly shorter")
-    links, hooks = _links(flight, mavlink, mavlink_rate_hz, platform, platform_timeout_s, realtime)
+    platform_link = {"timeout_s": platform_timeout_s, "wait_s": platform_wait_s,
+                     "key": platform_key}
+    links, hooks = _links(flight, mavlink, mavlink_rate_hz, platform, platform_link, realtime)
     try:
         rec, written = _fly(flight, paths, realtime, quiet or as_json, (KeyboardInterrupt, Stopped), **hooks)
     finally:
@@ -114,7 +130,7 @@ def fly_cmd(
         tel = links["telemetry"]
         summary["telemetry"] = {"url": mavlink, "rate_hz": tel.rate_hz, "frames_sent": tel.sent}
     if "platform" in links:
-        summary["platform"] = {"url": platform, **links["platform"].report.as_dict()}
+        summary["platform"] = {"url": platform, **links["platform"].report.as_dict(flight.dt_s)}
     if realtime:
         summary["realtime"] = {"overruns": rec.overruns, "jitter_ms_rms": rec.jitter_ms}
     summary["wall_s"] = rec.wall_s
@@ -157,7 +173,7 @@ def _out_paths(out: Path, names: list[str]) -> list[Path]:
     return [out / (n.replace("/", "_") + ".mcap") for n in names]
 
 
-def _links(flight, mavlink, rate_hz, platform, timeout_s, realtime) -> tuple[dict, dict]:
+def _links(flight, mavlink, rate_hz, platform, platform_link, realtime) -> tuple[dict, dict]:
     """The MAVLink links (``telemetry``, ``platform``: each has ``close()``) and ``Flight.run``'s hooks on them."""
     links: dict = {}
     hooks: dict = {}
@@ -171,8 +187,11 @@ def _links(flight, mavlink, rate_hz, platform, timeout_s, realtime) -> tuple[dic
             from flightsim.mavlink.platform import NetworkedPlant
 
             # under --realtime a frame waits at most half its time for the base's answer
-            base = NetworkedPlant(platform, flight.configs[0], flight.dt_s,
-                                  wait_s=min(0.05, flight.dt_s / 2) if realtime else 0.1, feedback_timeout_s=timeout_s)
+            wait_s = platform_link["wait_s"]
+            if wait_s is None:
+                wait_s = min(0.05, flight.dt_s / 2) if realtime else 0.1
+            base = NetworkedPlant(platform, flight.configs[0], flight.dt_s, wait_s=wait_s,
+                                  feedback_timeout_s=platform_link["timeout_s"], key=platform_link["key"])
             base.connect(flight.P)
             links["platform"] = base
             hooks["plant_step"] = base.closed_loop_chunk
@@ -244,8 +263,15 @@ def _print_summary(s: dict) -> None:
     if "platform" in s:
         b = s["platform"]
         events = "; ".join(f"{e['event']} at {e['t_s']:.2f} s" for e in b["events"]) or "none"
-        con.print(f"motion base {b['url']}: {b['frames_without_feedback']} of {b['frames']} frames without feedback, "
-                  f"{b['frames_unhealthy']} with the link down; link events: {events}")
+        from flightsim.mavlink.platform import refused_text
+
+        con.print(f"motion base {b['url']} ({'signed' if b['signed'] else 'unsigned'}): "
+                  f"{b['frames_without_feedback']} of {b['frames']} frames without feedback ({b['frames_predicted']} "
+                  f"ridden through on the plant model), {b['frames_unhealthy']} with the link down; refused: "
+                  f"{refused_text(b['refused'])}; link events: {events}")
+        for f in b["faults"]:
+            con.print(f"fault latched at {f['t_s']:.2f} s: {f['why']}; held {f['duration_s']:.2f} s "
+                      f"({f['frames']} frames) to the flight's end")
     for p in s["files"]:
         con.print(f"wrote {p}")
 

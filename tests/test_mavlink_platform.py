@@ -191,7 +191,7 @@ def test_loss_duplication_delay_and_reordering_stay_in_the_envelope(server):
         proxy.close()
     r = c.report
     assert r.frames_without_feedback > 0 and r.samples_duplicate > 0 and r.samples_late > 0
-    assert server[1].srv.stats["duplicate_or_late"] > 0 and server[1].srv.stats["frames_held_over"] > 0
+    assert server[1].srv.stats["duplicate_or_late"] > 0 and server[1].srv.stats["frames_extrapolated"] > 0
     assert_in_envelope(out)
 
 
@@ -215,7 +215,7 @@ def test_dead_peer_fades_to_neutral_without_waiting(server):
     assert_in_envelope(out)
     assert np.abs(out[k_lost, [TH, PH]]).max() > 0.1            # it was moving when the link went
     assert_faded(out, k_lost)
-    assert c.report.events[0][1] == "no feedback from the base"
+    assert c.report.events[0][1].startswith("no feedback from the base")
     # declared within feedback_timeout_s of wall time, which the waiting frames outrun
     assert k_lost * DT < c.report.events[0][0] <= k_lost * DT + 0.2 + DT
     assert np.isfinite(fb).all()                                # the recording keeps the last sample

@@ -1,0 +1,203 @@
+"""The motion base's UDP link: one socket, a MAVLink 2 parser, the library's signing, refusals by kind.
+
+Signing is MAVLink 2's (pymavlink's ``MAVLink.signing``): every message sent
+carries a link id, a 48-bit timestamp (10 us since 2015-01-01, one more each
+message) and the first 6 bytes of SHA-256(key + message). A signed parser
+accepts a message only if its signature is the key's and its timestamp is
+later than the last accepted one of its stream (link id, system, component),
+and a stream it has not seen only if its timestamp is at most a minute behind
+its own clock. Refusals are counted by kind (:data:`REFUSAL_KINDS`):
+
+- ``unsigned``: no signature (a MAVLink 1 packet too) while a key is set;
+- ``bad_signature``: a signature that is not the key's;
+- ``replayed``: a good signature on a timestamp not later than its stream's
+  last, or a new stream's more than a minute old (a captured packet sent again);
+- ``not_owner``, ``wrong_target``, ``bad_value``: the base's own refusals
+  (another client's message, a target that is not the base, a value outside
+  its range), counted here so one table holds them all;
+- ``corrupt``: bytes that are not a whole message (a bad CRC, a cut packet).
+
+pymavlink records a stream's timestamp before it compares the signature, so a
+forged packet with a genuine stream's ids and a far-future timestamp would
+have that stream's next packets refused as replays. :meth:`Link._check` puts
+the stream's timestamp back when the signature fails; the hash and the
+timestamp rule stay the library's.
+
+The server side (``udpin``) binds and answers its current peer only (pymavlink's
+``udpin`` answers every address that ever sent it a datagram); the client side
+(``udpout``) connects its socket, so the kernel drops datagrams from any other
+address.
+"""
+
+from __future__ import annotations
+
+import ipaddress
+import os
+import select
+import socket
+import stat
+import time
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from flightsim.errors import FlightsimError
+
+KEY_BYTES = 32
+MAVLINK_EPOCH_UNIX_S = 1420070400           # 2015-01-01T00:00:00Z, the signing timestamp's origin
+SIGNING_TICKS_PER_S = 100_000               # the signing timestamp counts 10 us
+NEW_STREAM_MAX_AGE_TICKS = 6000 * 1000      # pymavlink's: a new stream's timestamp may lag the clock 1 min
+REFUSAL_KINDS = ("unsigned", "bad_signature", "replayed", "not_owner", "wrong_target", "bad_value", "corrupt")
+UDP_MAX_BYTES = 65535
+
+
+def signing_clock() -> int:
+    """Now as a MAVLink signing timestamp (10 us ticks since 2015-01-01)."""
+    return int((time.time() - MAVLINK_EPOCH_UNIX_S) * SIGNING_TICKS_PER_S)
+
+
+def new_key(path: str) -> None:
+    """A fresh 32-byte secret in ``path`` (64 hex digits and a newline), created with mode 0600;
+    an existing file is not overwritten."""
+    try:
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    except FileExistsError:
+        raise FlightsimError(f"--new-key {path}: exists (a key is not overwritten; remove it first)") from None
+    except OSError as exc:
+        raise FlightsimError(f"--new-key {path}: cannot create: {exc.strerror or exc}") from None
+    with os.fdopen(fd, "w") as f:
+        os.fchmod(f.fileno(), 0o600)          # whatever the umask
+        f.write(os.urandom(KEY_BYTES).hex() + "\n")
+
+
+def read_key(path: str, what: str = "--key-file") -> bytes:
+    """The 32-byte secret of a key file; a file others may read or write is refused (as ssh does)."""
+    try:
+        st = os.stat(path)
+        with open(path) as f:
+            text = f.read(4 * KEY_BYTES)
+    except OSError as exc:
+        raise FlightsimError(f"{what} {path}: cannot read: {exc.strerror or exc}") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise FlightsimError(f"{what} {path}: is not a file")
+    mode = stat.S_IMODE(st.st_mode)
+    if mode & 0o077:
+        raise FlightsimError(f"{what} {path}: others may read it (mode {mode:04o}); a key file must be 0600: "
+                             f"chmod 600 {path}")
+    try:
+        key = bytes.fromhex(text.strip())
+    except ValueError:
+        key = b""
+    if len(key) != KEY_BYTES:
+        raise FlightsimError(f"{what} {path}: not a key (want {2 * KEY_BYTES} hex digits, as "
+                             f"'flightsim platform --new-key' writes)")
+    return key
+
+
+def url_parts(url: str) -> tuple[str, str, int]:
+    """``kind:HOST:PORT`` -> (kind, host, port); :func:`flightsim.mavlink.platform.check_url` has checked it."""
+    kind, _, rest = url.partition(":")
+    host, _, port = rest.rpartition(":")
+    return kind, host, int(port)
+
+
+def is_loopback(host: str) -> bool:
+    """Whether ``host`` (a name or an address) is this machine's loopback."""
+    try:
+        return ipaddress.ip_address(socket.gethostbyname(host)).is_loopback
+    except (OSError, ValueError):
+        return False
+
+
+class Link:
+    """A UDP socket with a MAVLink 2 parser for one component, signed when ``key`` is given.
+
+    ``udpin:HOST:PORT`` binds (a server: :attr:`peer` is where it sends, set by
+    its owner); ``udpout:HOST:PORT`` connects. :meth:`recv` hands back the
+    accepted messages of one datagram with the sender's address; what it
+    refuses goes to :attr:`refused`.
+    """
+
+    def __init__(self, url: str, system: int, component: int, key: bytes | None = None, link_id: int = 0):
+        kind, host, port = url_parts(url)
+        self.url = url
+        self.server = kind == "udpin"
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            if self.server:
+                self.sock.bind((host, port))
+            else:
+                self.sock.connect((socket.gethostbyname(host), port))
+        except OSError as exc:
+            self.sock.close()
+            raise FlightsimError(f"{url}: cannot open the MAVLink link ({exc.strerror or exc})") from None
+        self.sock.setblocking(False)
+        self.peer = None
+        self.refused = dict.fromkeys(REFUSAL_KINDS, 0)
+        self.mav = mavlink.MAVLink(self, srcSystem=system, srcComponent=component)
+        self.mav.robust_parsing = True       # a refused or broken packet is a BAD_DATA message, not an exception
+        self.signed = key is not None
+        self._verdict = None
+        if key is not None:
+            sg = self.mav.signing
+            sg.secret_key = key
+            sg.link_id = link_id
+            sg.timestamp = signing_clock()
+            sg.sign_outgoing = True
+            self._library_check = self.mav.check_signature
+            self.mav.check_signature = self._check    # decode() looks it up on the instance
+
+    def _check(self, msgbuf, src_system: int, src_component: int) -> bool:
+        """pymavlink's signature check, its refusals sorted, the stream's clock kept from forgeries."""
+        streams = self.mav.signing.stream_timestamps
+        stream = (msgbuf[-13], src_system, src_component)
+        stamp = int.from_bytes(msgbuf[-12:-6], "little")
+        last = streams.get(stream)
+        stale = stamp <= last if last is not None else stamp + NEW_STREAM_MAX_AGE_TICKS < self.mav.signing.timestamp
+        ok = self._library_check(msgbuf, src_system, src_component)
+        if not ok:
+            self._verdict = "replayed" if stale else "bad_signature"
+            if last is None:
+                streams.pop(stream, None)
+            else:
+                streams[stream] = last
+        return ok
+
+    # -- the file pymavlink writes to
+    def write(self, buf: bytes) -> None:
+        try:
+            if self.server:
+                if self.peer is not None:
+                    self.sock.sendto(buf, self.peer)
+            else:
+                self.sock.send(buf)
+        except OSError:
+            pass                              # UDP: a peer that is not there loses the datagram
+
+    def recv(self):
+        """The accepted messages of the next datagram and its sender: ``(messages, address)``;
+        ``(None, None)`` when none is waiting."""
+        try:
+            data, addr = self.sock.recvfrom(UDP_MAX_BYTES)
+        except (BlockingIOError, InterruptedError):
+            return None, None
+        except OSError:                       # ICMP port unreachable from a peer that is not there yet
+            return [], None
+        got = []
+        for m in self.mav.parse_buffer(data) or ():
+            if m.get_type() == "BAD_DATA":
+                if getattr(m, "reason", "") == "Invalid signature":
+                    self.refused[self._verdict or "unsigned"] += 1
+                else:
+                    self.refused["corrupt"] += 1
+                self._verdict = None
+            else:
+                got.append(m)
+        return got, addr
+
+    def wait(self, timeout_s: float) -> None:
+        """Block until a datagram is waiting or ``timeout_s`` has passed."""
+        if timeout_s > 0.0:
+            select.select([self.sock], [], [], timeout_s)
+
+    def close(self) -> None:
+        self.sock.close()

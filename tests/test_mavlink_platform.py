@@ -2,11 +2,7 @@
 
 from __future__ import annotations
 
-import heapq
-import random
-import select
 import signal
-import socket
 import subprocess
 import sys
 import threading
@@ -27,6 +23,7 @@ from cueing.presets import load_config  # noqa: E402
 from flightsim.cli import main  # noqa: E402
 from flightsim.errors import FlightsimError  # noqa: E402
 from flightsim.mavlink.platform import NetworkedPlant, PlatformServer  # noqa: E402
+from flightsim.mavlink.proxy import LossyProxy  # noqa: E402
 
 DT = 1.0 / 60.0
 TH, PH, PS, FAULT = (OUTPUT_NAMES.index(n) for n in ("theta_cmd_deg", "phi_cmd_deg", "psi_cmd_deg", "fault"))
@@ -70,66 +67,6 @@ class Server:
         self.done = True
         self.thread.join(5)
         self.srv.close()
-
-
-class Proxy:
-    """client <-> proxy port <-> server: loss, delay with jitter, duplication, reordering, cut-off, per direction."""
-
-    def __init__(self, server_port, seed=0, loss=0.0, dup=0.0, delay_s=0.0, jitter_s=0.0, drop_msgid=None):
-        self.port = free_port()
-        self.rng = random.Random(seed)
-        self.loss, self.dup, self.delay_s, self.jitter_s, self.drop_msgid = loss, dup, delay_s, jitter_s, drop_msgid
-        self.cut = False
-        self.front = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.front.bind(("127.0.0.1", self.port))
-        self.back = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.back.connect(("127.0.0.1", server_port))
-        self.client = None
-        self.queue: list = []
-        self.n = 0
-        self.done = False
-        self.thread = threading.Thread(target=self._run, daemon=True)
-        self.thread.start()
-
-    def _schedule(self, data, to_server):
-        if self.cut or self.rng.random() < self.loss:
-            return
-        if self.drop_msgid is not None and not to_server and data[0] == 0xFD and data[7] == self.drop_msgid:
-            return
-        for _ in range(2 if self.rng.random() < self.dup else 1):
-            # independent delays per packet: jitter above the frame time reorders them
-            due = time.monotonic() + self.delay_s + self.rng.random() * self.jitter_s
-            self.n += 1
-            heapq.heappush(self.queue, (due, self.n, data, to_server))
-
-    def _run(self):
-        while not self.done:
-            wait = 0.005 if not self.queue else max(0.0, min(0.005, self.queue[0][0] - time.monotonic()))
-            ready, _, _ = select.select([self.front, self.back], [], [], wait)
-            for s in ready:
-                try:
-                    data, addr = s.recvfrom(65536)
-                except OSError:
-                    continue
-                if s is self.front:
-                    self.client = addr
-                self._schedule(data, s is self.front)
-            now = time.monotonic()
-            while self.queue and self.queue[0][0] <= now:
-                _, _, data, to_server = heapq.heappop(self.queue)
-                try:
-                    if to_server:
-                        self.back.send(data)
-                    elif self.client is not None:
-                        self.front.sendto(data, self.client)
-                except OSError:
-                    pass
-
-    def close(self):
-        self.done = True
-        self.thread.join(5)
-        self.front.close()
-        self.back.close()
 
 
 def client(port, **kw):
@@ -182,7 +119,7 @@ def test_clean_link_equals_the_in_process_plant(server):
 
 
 def test_loss_duplication_delay_and_reordering_stay_in_the_envelope(server):
-    proxy = Proxy(server[0], seed=3, loss=0.08, dup=0.1, delay_s=0.002, jitter_s=0.03)
+    proxy = LossyProxy(server[0], seed=3, loss_up=0.08, loss_down=0.08, dup=0.1, delay_s=0.002, jitter_s=0.03)
     c = client(proxy.port, wait_s=0.02)
     try:
         out, _ = run(c.closed_loop_chunk, inputs(4.0))
@@ -196,7 +133,7 @@ def test_loss_duplication_delay_and_reordering_stay_in_the_envelope(server):
 
 
 def test_dead_peer_fades_to_neutral_without_waiting(server):
-    proxy = Proxy(server[0])
+    proxy = LossyProxy(server[0])
     c = client(proxy.port, feedback_timeout_s=0.2)
     u = inputs(5.0)
     k_lost = int(2.0 / DT)
@@ -223,7 +160,7 @@ def test_dead_peer_fades_to_neutral_without_waiting(server):
 
 
 def test_lost_heartbeats_fade_although_feedback_comes(server):
-    proxy = Proxy(server[0], drop_msgid=0)   # HEARTBEAT is message 0
+    proxy = LossyProxy(server[0], drop_msgid=0)   # HEARTBEAT is message 0
     c = client(proxy.port, heartbeat_timeout_s=0.2)
 
     def paced(*a):

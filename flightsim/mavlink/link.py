@@ -20,8 +20,10 @@ its own clock. Refusals are counted by kind (:data:`REFUSAL_KINDS`):
 pymavlink records a stream's timestamp before it compares the signature, so a
 forged packet with a genuine stream's ids and a far-future timestamp would
 have that stream's next packets refused as replays. :meth:`Link._check` puts
-the stream's timestamp back when the signature fails; the hash and the
-timestamp rule stay the library's.
+the stream's timestamp back when the signature fails, and when a well-signed
+packet comes from an address :attr:`Link.accept_from` refuses (a second client
+with the key and the same ids would otherwise move the owner's stream clock
+past the owner's own); the hash and the timestamp rule stay the library's.
 
 The server side (``udpin``) binds and answers its current peer only (pymavlink's
 ``udpin`` answers every address that ever sent it a datagram); the client side
@@ -132,6 +134,8 @@ class Link:
             raise FlightsimError(f"{url}: cannot open the MAVLink link ({exc.strerror or exc})") from None
         self.sock.setblocking(False)
         self.peer = None
+        self.accept_from = None              # callable(address) -> bool: whose good packets advance a stream
+        self._addr = None
         self.refused = dict.fromkeys(REFUSAL_KINDS, 0)
         self.mav = mavlink.MAVLink(self, srcSystem=system, srcComponent=component)
         self.mav.robust_parsing = True       # a refused or broken packet is a BAD_DATA message, not an exception
@@ -156,6 +160,7 @@ class Link:
         ok = self._library_check(msgbuf, src_system, src_component)
         if not ok:
             self._verdict = "replayed" if stale else "bad_signature"
+        if not ok or (self.accept_from is not None and not self.accept_from(self._addr)):
             if last is None:
                 streams.pop(stream, None)
             else:
@@ -182,6 +187,7 @@ class Link:
             return None, None
         except OSError:                       # ICMP port unreachable from a peer that is not there yet
             return [], None
+        self._addr = addr
         got = []
         for m in self.mav.parse_buffer(data) or ():
             if m.get_type() == "BAD_DATA":

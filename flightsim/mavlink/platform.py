@@ -145,9 +145,9 @@ class PlatformServer:
     ``cfg`` a ``CueingConfig`` (its plant, its command scaling ``limits``, its
     sensor, its ``safety`` fade limits); the plant is (re)built at the frame
     rate a client sets. ``key`` (32 bytes) signs the link. ``trace`` keeps
-    every plant step's sample and command (``theta, phi, psi meas deg, accel V,
-    cab a_z ft/s^2, theta, phi, psi cmd deg``) in :attr:`trace`, for tests and
-    benches.
+    the cab's every sample, a step's or a reset's, with its command
+    (``theta, phi, psi meas deg, accel V, cab a_z ft/s^2, pitch, roll, yaw cmd
+    deg``) in :attr:`trace`, for tests and benches.
 
     One owner: the first client (system, component, address) to send a
     ``PARAM_SET`` to a free base owns it; the base answers only it and refuses
@@ -168,6 +168,7 @@ class PlatformServer:
         self.cfg = cfg
         self.log = log or (lambda text: None)
         self.link = Link(url, SYSTEM_ID, BASE_COMPONENT, key, BASE_LINK_ID)
+        self.link.accept_from = lambda addr: self.owner is None or addr == self.owner[2]
         self.refused = self.link.refused
         self.link_timeout_s = link_timeout_s
         self.rate_hz = 0.0
@@ -211,6 +212,8 @@ class PlatformServer:
         self.cmd_rate_dps = [0.0, 0.0, 0.0]
         self._last_set_k = -1
         self._set_deg = [0.0, 0.0, 0.0]
+        if self.trace is not None:
+            self.trace.append((*self.y, 0.0, 0.0, 0.0))
 
     def at_rest(self) -> bool:
         """The cab at rest at neutral: every angle within ``REST_DEG``, every rate within ``REST_DPS``."""
@@ -261,19 +264,21 @@ class PlatformServer:
                      + (f" ({action[1]})" if action[0] == "FREE" else ""))
 
     def _fade_step(self) -> None:
-        """One frame of the fade: each commanded angle's rate moves toward the rate that still stops it
-        on neutral, ``v* = -sign(c) min(fade_rate, sqrt(2 fade_accel |c|))``, by at most
-        ``fade_accel dt``; an angle that would cross neutral lands on it."""
+        """One frame of the fade: each commanded angle c's rate v moves toward the rate that still stops
+        it on neutral, ``v* = -sign(c) min(fade_rate, sqrt(2 fade_accel |c|))``, by at most
+        ``dv = fade_accel dt`` (an angle moving away, or too fast to stop, turns back past neutral);
+        it lands on neutral once ``|c| <= dv dt / 2`` and ``|v| <= dv`` (that frame's acceleration at
+        most 1.5 fade_accel)."""
         sf = self.cfg.safety
         dt = 1.0 / self.rate_hz
         dv = sf.fade_accel_dps2 * dt
         cmd = self.cmd_deg[:]
         for i in range(3):
             c, v = cmd[i], self.cmd_rate_dps[i]
-            want = -math.copysign(min(sf.fade_rate_dps, math.sqrt(2.0 * sf.fade_accel_dps2 * abs(c))), c)
+            want = -math.copysign(min(sf.fade_rate_dps, math.sqrt(2.0 * sf.fade_accel_dps2 * abs(c))), c) if c else 0.0
             v += max(min(want - v, dv), -dv)
             nc = c + v * dt
-            if c == 0.0 or nc * c <= 0.0:
+            if abs(nc) <= 0.5 * dv * dt and abs(v) <= dv:
                 nc, v = 0.0, 0.0
             cmd[i], self.cmd_rate_dps[i] = nc, v
         self._step(cmd)
@@ -454,6 +459,7 @@ class LinkReport:
     frames_unhealthy: int = 0             # frames while heartbeat or feedback had timed out
     samples_duplicate: int = 0
     samples_late: int = 0                 # arrived after their frame had gone
+    messages_sent: int = 0
     refused: dict = field(default_factory=lambda: dict.fromkeys(REFUSAL_KINDS, 0))   # by kind, this side's
     events: list[tuple[float, str]] = field(default_factory=list)   # (t_s, what)
     faults: list[dict] = field(default_factory=list)   # {"t_s", "why", "frames"}: the core's latched fault
@@ -462,7 +468,7 @@ class LinkReport:
         return {"signed": self.signed, "frames": self.frames, "frames_without_feedback": self.frames_without_feedback,
                 "frames_predicted": self.frames_predicted, "frames_unhealthy": self.frames_unhealthy,
                 "samples_duplicate": self.samples_duplicate, "samples_late": self.samples_late,
-                "refused": dict(self.refused),
+                "messages_sent": self.messages_sent, "refused": dict(self.refused),
                 "events": [{"t_s": t, "event": e} for t, e in self.events],
                 "faults": [{**f, "duration_s": f["frames"] * dt_s} for f in self.faults]}
 
@@ -745,5 +751,6 @@ class NetworkedPlant:
         """End the session (the base fades and is free for a new owner) and close the link."""
         if self.link is not None:
             self.link.mav.param_set_send(SYSTEM_ID, BASE_COMPONENT, b"SESSION", SESSION_END, 9)
+            self.report.messages_sent = self.link.mav.total_packets_sent
             self.link.close()
             self.link = None

@@ -269,3 +269,31 @@ def test_a_session_change_or_a_lost_owner_fades_to_neutral_before_the_reset_with
         if c.link is not None:
             c.close()
         base.stop()
+
+
+# ---------------------------------------------------------------- a lossy link
+
+@pytest.fixture(scope="module")
+def lossy_base(key_file):
+    port = free_port()
+    proc, lines = start_base(port, "--key-file", str(key_file))
+    yield port
+    proc.terminate()
+    proc.communicate(timeout=30)
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_five_per_cent_loss_each_way_latches_no_fault_and_keeps_the_cue(tmp_path, capsys, key_file, lossy_base, seed):
+    ref, _ = fly(tmp_path, "ref", capsys, seed=seed, duration=20)            # the in-process plant
+    proxy = LossyProxy(lossy_base, seed=seed, loss_up=0.05, loss_down=0.05)
+    try:
+        net, net_h = fly(tmp_path, "net", capsys, "--platform", f"udpout:127.0.0.1:{proxy.port}", "--key-file",
+                         str(key_file), "--platform-wait-s", "0.02", seed=seed, duration=20)
+    finally:
+        proxy.close()
+    p, c = net["platform"], net["cueing"][0]
+    up, down = proxy.counts["dropped_up"] / proxy.counts["up"], proxy.counts["dropped_down"] / proxy.counts["down"]
+    assert 0.03 < up < 0.07 and 0.03 < down < 0.07                             # the link lost what it should
+    assert p["frames_without_feedback"] > 50 and p["frames_predicted"] == p["frames_without_feedback"]
+    assert c["fault_frames"] == 0 and p["faults"] == [] and np.all(net_h["fault"] == 0)
+    assert abs(c["corr_az"] - ref["cueing"][0]["corr_az"]) < 0.1

@@ -185,6 +185,8 @@ class PlatformServer:
         self.pending = None          # what waits for rest at neutral: ("FRAME_HZ", Hz), ("SESSION", nonce), ("FREE", why)
         self.fading = False
         self.ride_frames = 0
+        p_lo, p_hi, r_max, y_max = cfg.command_limits()
+        self._envelope = ((p_lo, p_hi), (-r_max, r_max), (-y_max, y_max))   # pitch, roll, yaw (deg)
         self.stats = {"setpoints": 0, "duplicate_or_late": 0, "frames_held_over": 0, "frames_extrapolated": 0,
                       "ignored_while_fading": 0, "fades": 0, "sessions": 0}
         self.trace = [] if trace else None
@@ -265,19 +267,28 @@ class PlatformServer:
 
     def _fade_step(self) -> None:
         """One frame of the fade: each commanded angle c's rate v moves toward the rate that still stops
-        it on neutral, ``v* = -sign(c) min(fade_rate, sqrt(2 fade_accel |c|))``, by at most
-        ``dv = fade_accel dt`` (an angle moving away, or too fast to stop, turns back past neutral);
-        it lands on neutral once ``|c| <= dv dt / 2`` and ``|v| <= dv`` (that frame's acceleration at
-        most 1.5 fade_accel)."""
-        sf = self.cfg.safety
+        it on neutral, ``v* = -sign(c) min(fade_rate, sqrt(2 fade_accel |c|))``, by at most ``a dt``
+        (an angle moving away turns back). ``a`` is ``fade_accel``, or while the angle moves toward a
+        limit of the core's command envelope (``command_limits``) the deceleration that stops it
+        there, ``v^2 / (2 room)``, up to ``limits.brake_accel_dps2`` (the core's own braking); the
+        command stays inside the envelope. It lands on neutral once ``|c| <= a dt^2 / 2`` and
+        ``|v| <= a dt`` (that frame's acceleration at most 1.5 a)."""
+        sf, brake = self.cfg.safety, self.cfg.limits.brake_accel_dps2
         dt = 1.0 / self.rate_hz
-        dv = sf.fade_accel_dps2 * dt
         cmd = self.cmd_deg[:]
         for i in range(3):
             c, v = cmd[i], self.cmd_rate_dps[i]
+            lo, hi = self._envelope[i]
+            a = sf.fade_accel_dps2
+            room = hi - c if v > 0.0 else c - lo
+            if v * c > 0.0:                   # moving away from neutral, toward a limit
+                a = min(max(a, v * v / (2.0 * max(room, 1e-9))), max(brake, a))
             want = -math.copysign(min(sf.fade_rate_dps, math.sqrt(2.0 * sf.fade_accel_dps2 * abs(c))), c) if c else 0.0
+            dv = a * dt
             v += max(min(want - v, dv), -dv)
-            nc = c + v * dt
+            nc = min(max(c + v * dt, lo), hi)
+            if nc in (lo, hi):
+                v = 0.0
             if abs(nc) <= 0.5 * dv * dt and abs(v) <= dv:
                 nc, v = 0.0, 0.0
             cmd[i], self.cmd_rate_dps[i] = nc, v

@@ -156,6 +156,10 @@ def test_dead_peer_fades_to_neutral_without_waiting(server):
     # declared within feedback_timeout_s of wall time, which the waiting frames outrun
     assert k_lost * DT < c.report.events[0][0] <= k_lost * DT + 0.2 + DT
     assert np.isfinite(fb).all()                                # the recording keeps the last sample
+    # the fault has its own entry: when (the frame it latched), why (the link's state), how long
+    (fault,) = c.report.faults
+    assert fault["t_s"] == pytest.approx(np.flatnonzero(out[:, FAULT] > 0)[0] * DT)
+    assert fault["why"] == c.report.events[0][1] and fault["frames"] == int((out[:, FAULT] > 0).sum())
     assert time.monotonic() - t0 < 30.0                          # unhealthy frames wait for nothing
 
 

@@ -154,8 +154,8 @@ class PlatformServer:
     (counts by kind in :attr:`refused`) every other sender's message and every
     command not targeted at the base. A new session (``SESSION`` nonce), a frame
     rate change, the owner's end of session (``SESSION`` = 0) and the owner's
-    silence for ``link_timeout_s`` first fade the commands to neutral at the
-    configuration's ``safety.fade_rate_dps`` and ``fade_accel_dps2`` (the base
+    silence for ``link_timeout_s`` first fade the commands to neutral within
+    the configuration's fade and brake limits (:meth:`_fade_step`; the base
     stepping its plant on the wall clock) and wait until the cab is at rest at
     neutral (every angle within ``REST_DEG``, every rate within ``REST_DPS``);
     then the reset or rebuild is applied, and after an end or a silence the

@@ -297,3 +297,26 @@ def test_five_per_cent_loss_each_way_latches_no_fault_and_keeps_the_cue(tmp_path
     assert p["frames_without_feedback"] > 50 and p["frames_predicted"] == p["frames_without_feedback"]
     assert c["fault_frames"] == 0 and p["faults"] == [] and np.all(net_h["fault"] == 0)
     assert abs(c["corr_az"] - ref["cueing"][0]["corr_az"]) < 0.1
+
+
+def test_a_key_mismatch_is_refused_on_both_sides_and_said_at_the_start(key_file):
+    key = read_key(str(key_file))
+    plain = ThreadBase(None)               # an unsigned base answers a signed client unsigned: refused
+    try:
+        c = NetworkedPlant(f"udpout:127.0.0.1:{plain.port}", load_config("final", []), DT, key=key,
+                           connect_timeout_s=0.5)
+        with pytest.raises(FlightsimError, match="same --key-file"):
+            c.connect()
+        assert c.report.refused["unsigned"] > 0
+    finally:
+        plain.stop()
+    signed = ThreadBase(key)               # a client with another key: every message refused, none answered
+    try:
+        c = NetworkedPlant(f"udpout:127.0.0.1:{signed.port}", load_config("final", []), DT, key=os.urandom(KEY_BYTES),
+                           connect_timeout_s=0.5)
+        with pytest.raises(FlightsimError, match="no motion base answered"):
+            c.connect()
+        signed.wait_until(lambda: signed.srv.refused["bad_signature"] == c.report.messages_sent)
+        assert signed.srv.owner is None and signed.srv.plant is None
+    finally:
+        signed.stop()

@@ -29,21 +29,11 @@ class Loop(L.Link):
     """A Link without a socket: what it writes is kept for the other side to parse."""
 
     def __init__(self, component, key, link_id):
-        self.sock = None
-        self.server = False
-        self.peer = None
-        self.refused = dict.fromkeys(L.REFUSAL_KINDS, 0)
-        self.out = []
-        self.mav = mavlink.MAVLink(self, srcSystem=SYSTEM_ID, srcComponent=component)
-        self.mav.robust_parsing = True
-        self._verdict = None
-        if key is not None:
-            sg = self.mav.signing
-            sg.secret_key, sg.link_id, sg.timestamp, sg.sign_outgoing = key, link_id, L.signing_clock(), True
-            self._library_check = self.mav.check_signature
-            self.mav.check_signature = self._check
+        self.sock, self.server, self.peer, self.out = None, False, None, []
+        self._parser(SYSTEM_ID, component, key, link_id)
 
     def write(self, buf):
+        self._clock()                        # as on a socket
         self.out.append(buf)
 
 

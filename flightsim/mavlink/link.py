@@ -134,6 +134,10 @@ class Link:
             raise FlightsimError(f"{url}: cannot open the MAVLink link ({exc.strerror or exc})") from None
         self.sock.setblocking(False)
         self.peer = None
+        self._parser(system, component, key, link_id)
+
+    def _parser(self, system: int, component: int, key: bytes | None, link_id: int) -> None:
+        """The MAVLink parser writing to this link, signed with ``key``; the refusal counts."""
         self.accept_from = None              # callable(address) -> bool: whose good packets advance a stream
         self._addr = None
         self.refused = dict.fromkeys(REFUSAL_KINDS, 0)
@@ -168,7 +172,14 @@ class Link:
         return ok
 
     # -- the file pymavlink writes to
+    def _clock(self) -> None:
+        """The next message's signing timestamp no earlier than now (the spec's clock, not only a count)."""
+        if self.signed:
+            sg = self.mav.signing
+            sg.timestamp = max(sg.timestamp, signing_clock())
+
     def write(self, buf: bytes) -> None:
+        self._clock()
         try:
             if self.server:
                 if self.peer is not None:

@@ -348,8 +348,8 @@ class PlatformServer:
             self.refused["wrong_target"] += 1
             return
         if self.owner is None:
-            if kind != "PARAM_SET" or self.fading:
-                self.refused["not_owner"] += 1     # no session to command, or the base not yet free
+            if kind != "PARAM_SET":
+                self.refused["not_owner"] += 1     # a set-point to a base no one owns
                 return
             self.owner = src
             self.link.peer = addr

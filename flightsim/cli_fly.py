@@ -116,8 +116,7 @@ def fly_cmd(
     if not sc.tanker.refuel and sc.duration_s > (endurance := flight.endurance_s()):
         raise FlightsimError(f"duration_s: {sc.duration_s:g} s is beyond the receiver's fuel (it lasts at most "
                              f"{endurance:.0f} s, at its trimmed fuel flow); set [tanker] refuel = true or fly shorter")
-    platform_link = {"timeout_s": platform_timeout_s, "wait_s": platform_wait_s,
-                     "key": platform_key}
+    platform_link = {"timeout_s": platform_timeout_s, "wait_s": platform_wait_s, "key": platform_key}
     links, hooks = _links(flight, mavlink, mavlink_rate_hz, platform, platform_link, realtime)
     try:
         rec, written = _fly(flight, paths, realtime, quiet or as_json, (KeyboardInterrupt, Stopped), **hooks)

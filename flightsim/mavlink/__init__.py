@@ -8,6 +8,10 @@
   emulating a base's controller (``flightsim platform``), and the client
   adapter the frame loop steps in place of the in-process plant
   (``flightsim fly --platform``).
+- :mod:`flightsim.mavlink.link`: that link's UDP socket and parser, MAVLink 2
+  signing (pymavlink's), key files, refusals counted by kind.
+- :mod:`flightsim.mavlink.proxy`: a seeded lossy UDP proxy on loopback, for
+  tests and benches.
 
 pymavlink is the project's chosen MAVLink library (a well-kept implementation of
 the common dialect's wire format, CRCs, log readers); it loads only inside

@@ -17,7 +17,8 @@ import numba as nb
 import numpy as np
 
 from cueing.errors import ConfigError
-from cueing.layout import SOS_COEFS, SOS_STATES, TABLE_POINTS
+from cueing.layout import (N_SOS_COEFS, N_SOS_STATES, SOS_BQ_A1, SOS_BQ_A2, SOS_BQ_B0, SOS_BQ_B1, SOS_BQ_B2, SOS_FO_A1,
+                           SOS_FO_B0, SOS_FO_B1, TABLE_F, TABLE_N, TABLE_X)
 from cueing.params import table_params, washout_sos
 
 # ---------------------------------------------------------------- kernels
@@ -101,13 +102,13 @@ def brake(x, v, lo, hi, delta, dt_s):
 def sos_step(c, co, stride, z0, z1, z2, x):
     """Higher-order washout, Tustin-discretised, transposed direct form II:
     a biquad (b0 b1 b2 a1 a2, states z0 z1) followed by a first-order section
-    (b0 b1 a1, state z2); coefficient k at c[co + k stride]. Returns
+    (b0 b1 a1, state z2); coefficient ``SOS_<name>`` at c[co + SOS_<name> stride]. Returns
     (output, z0, z1, z2) with the states of the next frame."""
-    y1 = c[co] * x + z0
-    n0 = c[co + stride] * x - c[co + 3 * stride] * y1 + z1
-    n1 = c[co + 2 * stride] * x - c[co + 4 * stride] * y1
-    y2 = c[co + 5 * stride] * y1 + z2
-    n2 = c[co + 6 * stride] * y1 - c[co + 7 * stride] * y2
+    y1 = c[co + SOS_BQ_B0 * stride] * x + z0
+    n0 = c[co + SOS_BQ_B1 * stride] * x - c[co + SOS_BQ_A1 * stride] * y1 + z1
+    n1 = c[co + SOS_BQ_B2 * stride] * x - c[co + SOS_BQ_A2 * stride] * y1
+    y2 = c[co + SOS_FO_B0 * stride] * y1 + z2
+    n2 = c[co + SOS_FO_B1 * stride] * y1 - c[co + SOS_FO_A1 * stride] * y2
     return y2, n0, n1, n2
 
 
@@ -115,19 +116,19 @@ def sos_step(c, co, stride, z0, z1, z2, x):
 def sos_settle(c, co, stride, x):
     """The washout states (z0, z1, z2) of steady state for a constant input
     ``x`` (output 0: a high-pass passes no DC), for a bumpless first frame."""
-    return -c[co] * x, c[co + 2 * stride] * x, 0.0
+    return -c[co + SOS_BQ_B0 * stride] * x, c[co + SOS_BQ_B2 * stride] * x, 0.0
 
 
 @nb.njit(**LANE)
 def table_factor(c, o, stride, pos):
-    """Soft-limit factor: piecewise-linear table of n = c[o] points, positions
-    at c[o + (1 + k) stride], factors at c[o + (1 + TABLE_POINTS + k) stride];
+    """Soft-limit factor: piecewise-linear table of n = c[o + TABLE_N stride] points, positions
+    at c[o + (TABLE_X + k) stride], factors at c[o + (TABLE_F + k) stride];
     1.0 when n = 0; held constant beyond the ends."""
-    n = int(c[o])
+    n = int(c[o + TABLE_N * stride])
     if n == 0:
         return 1.0
-    xs = o + stride
-    ys = o + (1 + TABLE_POINTS) * stride
+    xs = o + TABLE_X * stride
+    ys = o + TABLE_F * stride
     if pos <= c[xs]:
         return c[ys]
     for k in range(1, n):
@@ -214,8 +215,8 @@ class Washout:
     def __init__(self, order: int, tau_s: float, dt_s: float, zeta: float = 1.0, wb_rad_s: float = 0.0):
         self.order = int(order)
         self.lag = FirstOrderLag(tau_s, dt_s)
-        self.c = washout_sos(order, tau_s, zeta, wb_rad_s, dt_s) if order > 1 else np.zeros(SOS_COEFS)
-        self.z = np.zeros(SOS_STATES)
+        self.c = washout_sos(order, tau_s, zeta, wb_rad_s, dt_s) if order > 1 else np.zeros(N_SOS_COEFS)
+        self.z = np.zeros(N_SOS_STATES)
 
     def reset(self, u0: float = 0.0) -> None:
         self.lag.reset(u0)

@@ -18,6 +18,7 @@ from typing import ClassVar, Literal
 
 from cueing.errors import ConfigError
 from cueing.plant.config import PlantConfig
+from cueing.tables import TiltMode
 from cueing.typedconfig import check_nonnegative, check_positive, check_range
 
 from cueing.constants import (ACCEL_JUMP_MAX_FPS2, ACCEL_MAX_FPS2, ACCEL_V_JUMP_MAX_V, ACCEL_V_MAX,
@@ -112,7 +113,7 @@ class TiltConfig:
     enabled: bool = False  # add THETMOT/PHIMOT to PITCHPOS/ROLLPOS
     pitch_rate_limit_dps: float = 3.0  # TLTLIM_TH
     roll_rate_limit_dps: float = 3.0  # TLTLIM_PH
-    mode: Literal["output", "command", "off"] = "output"  # TLTLIMMODE 0, 1, 2
+    mode: TiltMode = "output"  # TLTLIMMODE, coded by cueing.tables.TILT_MODE
 
     def __post_init__(self):
         check_positive(self, "pitch_rate_limit_dps", "roll_rate_limit_dps")

@@ -51,9 +51,13 @@ from cueing import trig
 from cueing.blocks import (LANE, ab2, ab2_lag, brake, clamp, euler_lag, rate_limit_toward, sos_settle, sos_step,
                            stop_speed, table_factor)
 from cueing.constants import D2R, G_FPS2, R2D, RAD2DEG
-from cueing.layout import AXES, LANES, N_INPUTS, N_OUTPUTS, N_PARAMS, N_STATE, O, P, S, T, U
+from cueing.layout import (CORE_PARAMS, CORE_STATE, INPUTS, LANES, N_AXES, N_INPUTS, N_PARAMS, N_STATE, OUTPUTS,
+                           SCRATCH, SOS_STATE_Z0, SOS_STATE_Z1, SOS_STATE_Z2, TILT_MODE_COMMAND, TILT_MODE_OFF,
+                           U_ACCEL_MEAS_V, U_AX_FPS2, U_AY_FPS2, U_AZ_FPS2, U_P_DPS, U_PHI_MEAS_DEG, U_PSI_MEAS_DEG,
+                           U_QBAR_PSF, U_THETA_MEAS_DEG, O, P, S, T, U)
 from cueing.params import compile_params  # noqa: F401  (re-exported; numba-free, for the compiled replay path)
 from cueing.plant.layout import BLOCK_LEN
+from cueing.systems import Algorithm, register
 
 KERNEL = dict(cache=True, error_model="numpy")  # numpy error model: no zero-division branch blocks vectorisation
 
@@ -98,9 +102,9 @@ def _washout(w, i, a, order_p, sos_p, z_s, lag_s, z0, z1, z2, u, lag, general):
         return u - lag
     sos = w[order_p + i] > 1.0
     y_sos, n0, n1, n2 = sos_step(w, sos_p + i, LANES, z0, z1, z2, u)
-    _keep(w, z_s + i, n0, a & sos)
-    _keep(w, z_s + LANES + i, n1, a & sos)
-    _keep(w, z_s + 2 * LANES + i, n2, a & sos)
+    _keep(w, z_s + SOS_STATE_Z0 * LANES + i, n0, a & sos)
+    _keep(w, z_s + SOS_STATE_Z1 * LANES + i, n1, a & sos)
+    _keep(w, z_s + SOS_STATE_Z2 * LANES + i, n2, a & sos)
     _keep(w, lag_s + i, lag, a & (not sos))
     return y_sos if sos else u - lag
 
@@ -127,9 +131,9 @@ def _af_loop(w, i, calibrating):
     J > JLAST) leaves out the bias window's arithmetic, which then changes nothing.
     """
     a = _running(w, i)
-    azp = w[S.good + 2 * LANES + i]
-    ppos = w[S.good + 5 * LANES + i]
-    accv = w[S.good + 8 * LANES + i]
+    azp = w[S.good_az_fps2 + i]
+    ppos = w[S.good_theta_meas_deg + i]
+    accv = w[S.good_accel_meas_v + i]
     dt = w[P.dt_s + i]
     # engage reference: a_z less a_ref, a_ref = 1/(tau_ref s + 1) a_z from the engage value (listing: -g)
     engage = w[P.reference_engage + i] != 0.0
@@ -206,8 +210,8 @@ def _heave(w, i, washout_sos):
     ``washout_sos`` False (no lane of the block has an order-2/3 washout) runs the
     order-1 washout only."""
     a = _running(w, i)
-    azp = w[S.good + 2 * LANES + i]
-    qbar = w[S.good + 4 * LANES + i]
+    azp = w[S.good_az_fps2 + i]
+    qbar = w[S.good_qbar_psf + i]
     # 7. schedule
     lo = w[P.sched_lo + i]
     hi = w[P.sched_hi + i]
@@ -230,9 +234,9 @@ def _heave(w, i, washout_sos):
     z0, z1, z2 = 0.0, 0.0, 0.0
     if washout_sos:
         s0, s1, s2 = sos_settle(w, P.z_sos + i, LANES, amotz)
-        z0 = s0 if pending else w[S.z_wash + i]
-        z1 = s1 if pending else w[S.z_wash + LANES + i]
-        z2 = s2 if pending else w[S.z_wash + 2 * LANES + i]
+        z0 = s0 if pending else w[S.z_wash_z0 + i]
+        z1 = s1 if pending else w[S.z_wash_z1 + i]
+        z2 = s2 if pending else w[S.z_wash_z2 + i]
     w[O.azhf_fps2 + i] = _washout(w, i, a, P.z_washout_order, P.z_sos, S.z_wash, S.zhifilt_fps2, z0, z1, z2,
                                   amotz, zf, washout_sos)
     _keep(w, S.zhp_pending + i, 0.0, a)
@@ -247,14 +251,14 @@ def _tilt(w, i, coordinate):
     """Tilt coordination (steps 9, 10, eqs. 2.2, 2.4): AXPOUT = 1/(tau s + 1)
     AMOTX, AYPOUT likewise (Euler); THETMOTC = asin(AXPOUT/g),
     PHIMOTC = asin(AYPOUT/(g cos THETMOT)) (deg, arguments clamped to +-1);
-    THETMOT, PHIMOT follow at TLTLIM deg/s (mode 0: the output; mode 1: the
-    command's rate; mode 2: THETMOT = 0). Writes the tilt added to pitch and
+    THETMOT, PHIMOT follow at TLTLIM deg/s (``TILT_MODE`` "output": the output;
+    "command": the command's rate; "off": THETMOT = 0). Writes the tilt added to pitch and
     roll (0 without tilt coordination) to the outputs. ``coordinate`` False
     (no lane of the block has tilt coordination) runs the low-passes only."""
     a = _running(w, i)
     dt = w[P.dt_s + i]
-    axpout = euler_lag(w[S.axpout_fps2 + i], w[P.ax_scale + i] * w[S.good + i], w[P.tau_lp_x_s + i], dt)
-    aypout = euler_lag(w[S.aypout_fps2 + i], w[P.ay_scale + i] * w[S.good + LANES + i], w[P.tau_lp_y_s + i], dt)
+    axpout = euler_lag(w[S.axpout_fps2 + i], w[P.ax_scale + i] * w[S.good_ax_fps2 + i], w[P.tau_lp_x_s + i], dt)
+    aypout = euler_lag(w[S.aypout_fps2 + i], w[P.ay_scale + i] * w[S.good_ay_fps2 + i], w[P.tau_lp_y_s + i], dt)
     _keep(w, S.axpout_fps2 + i, axpout, a)
     _keep(w, S.aypout_fps2 + i, aypout, a)
     if not coordinate:
@@ -275,8 +279,10 @@ def _tilt(w, i, coordinate):
     ph_cmd_rate = ph + clamp((ph_c - ph_prev) / dt, -lim_ph, lim_ph) * dt
     th_out_rate = rate_limit_toward(th, th_c, lim_th, dt)
     ph_out_rate = rate_limit_toward(ph, ph_c, lim_ph, dt)
-    th = th_cmd_rate if mode == 1.0 else (0.0 if mode == 2.0 else th_out_rate)
-    ph = ph_cmd_rate if mode == 1.0 else (ph if mode == 2.0 else ph_out_rate)
+    by_command = mode == TILT_MODE_COMMAND
+    off = mode == TILT_MODE_OFF
+    th = th_cmd_rate if by_command else (0.0 if off else th_out_rate)
+    ph = ph_cmd_rate if by_command else (ph if off else ph_out_rate)
     _keep(w, S.theta_tilt_cmd_deg + i, th_c, a & on)
     _keep(w, S.phi_tilt_cmd_deg + i, ph_c, a & on)
     _keep(w, S.theta_tilt_deg + i, th, a & on)
@@ -293,11 +299,11 @@ def _sway_roll(w, i, washout_sos):
     ``washout_sos`` as in ``_heave``."""
     a = _running(w, i)
     dt = w[P.dt_s + i]
-    amoty = w[P.ay_scale + i] * w[S.good + LANES + i]
+    amoty = w[P.ay_scale + i] * w[S.good_ay_fps2 + i]
     yf = euler_lag(w[S.yhifilt_fps2 + i], amoty, w[P.tau_hp_y_s + i], dt)
-    w[T.ayhf_fps2 + i] = _washout(w, i, a, P.y_washout_order, P.y_sos, S.y_wash, S.yhifilt_fps2, w[S.y_wash + i],
-                                  w[S.y_wash + LANES + i], w[S.y_wash + 2 * LANES + i], amoty, yf, washout_sos)
-    pbmot = w[P.p_scale + i] * w[S.good + 3 * LANES + i]
+    w[T.ayhf_fps2 + i] = _washout(w, i, a, P.y_washout_order, P.y_sos, S.y_wash, S.yhifilt_fps2, w[S.y_wash_z0 + i],
+                                  w[S.y_wash_z1 + i], w[S.y_wash_z2 + i], amoty, yf, washout_sos)
+    pbmot = w[P.p_scale + i] * w[S.good_p_dps + i]
     pf = euler_lag(w[S.phifilt_dps + i], pbmot, w[P.tau_hp_p_s + i], dt)
     _keep(w, S.phifilt_dps + i, pf, a)
     w[T.pcue_dps + i] = (pbmot - pf) * w[T.f_roll + i]
@@ -309,7 +315,7 @@ def _rates(w, i):
     frame's commanded roll: QDOTMOT = -R2D a_zHF/(XMP cos ROLLPOS) times the
     pitch soft-limit factor (up or down), RDOTMOT = (-R2D AYPOUTHI/XMP +
     QDOTMOT sin ROLLPOS) times the yaw factor; each within its limit."""
-    sin_roll, cos_roll = trig.sin_cos(w[S.cmd_deg + LANES + i] * D2R)
+    sin_roll, cos_roll = trig.sin_cos(w[S.cmd_deg_roll + i] * D2R)
     xmp = w[P.xmp_ft + i]
     qdot = -R2D * w[O.azhf_fps2 + i] / (xmp * cos_roll)
     up = 1.0 if qdot > 0.0 else 0.0  # a blend, not a select of two loads (the vectoriser takes no such
@@ -388,12 +394,12 @@ def _positions(w, i):
     psi_hi = yaw_c if on_yaw else psi_hi
     psidot_hi = 0.0 if on_yaw & (psidot_hi * yaw_c > 0.0) else psidot_hi
     _keep(w, S.pitch_clamp + i, pclamp, keep)
-    _keep(w, S.fade_dps + i, (pitch_c - w[S.cmd_deg + i]) / dt, keep)
-    _keep(w, S.fade_dps + LANES + i, (roll_c - w[S.cmd_deg + LANES + i]) / dt, keep)
-    _keep(w, S.fade_dps + 2 * LANES + i, (yaw_c - w[S.cmd_deg + 2 * LANES + i]) / dt, keep)
-    _keep(w, S.cmd_deg + i, pitch_c, keep)
-    _keep(w, S.cmd_deg + LANES + i, roll_c, keep)
-    _keep(w, S.cmd_deg + 2 * LANES + i, yaw_c, keep)
+    _keep(w, S.fade_dps_pitch + i, (pitch_c - w[S.cmd_deg_pitch + i]) / dt, keep)
+    _keep(w, S.fade_dps_roll + i, (roll_c - w[S.cmd_deg_roll + i]) / dt, keep)
+    _keep(w, S.fade_dps_yaw + i, (yaw_c - w[S.cmd_deg_yaw + i]) / dt, keep)
+    _keep(w, S.cmd_deg_pitch + i, pitch_c, keep)
+    _keep(w, S.cmd_deg_roll + i, roll_c, keep)
+    _keep(w, S.cmd_deg_yaw + i, yaw_c, keep)
     # 16. past values
     _keep(w, S.qdot_prev_dps2 + i, qdot, keep)
     _keep(w, S.thetadot_hi_prev_dps + i, thetadot_hi, keep)
@@ -425,7 +431,7 @@ def _hold_input(w, i, c, b):
     further than its per-frame jump bound (times the frames held in a row + 1)
     from its last good value is replaced by that last good value. The bounds are
     lane ``b``'s (``i``, or 0 when every lane of the block has the same). True if good."""
-    x = w[U.ax_fps2 + c * LANES + i]
+    x = w[U[0] + c * LANES + i]
     good = w[S.good + c * LANES + i]
     n_held = w[S.held_n + c * LANES + i]
     # every comparison with NaN is false: non-finite is implausible too
@@ -443,9 +449,10 @@ def _hold_inputs(w, i, shared):
     bounds, read from lane 0). Held longer than hold_timeout_s, the fault latches
     (``T.to_latch``); ``T.to_fade`` marks the lanes whose fault path runs this frame."""
     b = 0 if shared else i
-    ok = (_hold_input(w, i, 0, b) & _hold_input(w, i, 1, b) & _hold_input(w, i, 2, b) & _hold_input(w, i, 3, b)
-          & _hold_input(w, i, 4, b) & _hold_input(w, i, 5, b) & _hold_input(w, i, 6, b) & _hold_input(w, i, 7, b)
-          & _hold_input(w, i, 8, b))
+    ok = (_hold_input(w, i, U_AX_FPS2, b) & _hold_input(w, i, U_AY_FPS2, b) & _hold_input(w, i, U_AZ_FPS2, b)
+          & _hold_input(w, i, U_P_DPS, b) & _hold_input(w, i, U_QBAR_PSF, b) & _hold_input(w, i, U_THETA_MEAS_DEG, b)
+          & _hold_input(w, i, U_PHI_MEAS_DEG, b) & _hold_input(w, i, U_PSI_MEAS_DEG, b)
+          & _hold_input(w, i, U_ACCEL_MEAS_V, b))
     held = not ok
     w[T.held + i] = 1.0 if held else 0.0
     bad_s = w[S.bad_input_s + i] + w[P.dt_s + i] if held else 0.0
@@ -456,7 +463,8 @@ def _hold_inputs(w, i, shared):
     w[T.to_fade + i] = 1.0 if latch | faulted else 0.0
 
 
-assert N_INPUTS == 9, "_hold_inputs writes out one call per input"
+assert INPUTS.names == ("ax_fps2", "ay_fps2", "az_fps2", "p_dps", "qbar_psf", "theta_meas_deg", "phi_meas_deg",
+                        "psi_meas_deg", "accel_meas_v"), "_hold_inputs writes out one call per input"
 
 
 @nb.njit(**LANE)
@@ -478,7 +486,7 @@ def _latch_fault(w, i):
     dt = w[P.dt_s + i]
     vmax = w[P.fade_rate_dps + i]
     delta = w[P.fade_accel_dps2 + i] * dt
-    for axis in range(AXES):
+    for axis in range(N_AXES):
         x = w[S.cmd_deg + axis * LANES + i]
         v = clamp(w[S.fade_dps + axis * LANES + i], -vmax, vmax)
         if not math.isfinite(v):
@@ -502,7 +510,7 @@ def _fade(w, i):
     dt = w[P.dt_s + i]
     vmax = w[P.fade_rate_dps + i]
     delta = w[P.fade_accel_dps2 + i] * dt
-    for axis in range(AXES):
+    for axis in range(N_AXES):
         xo = S.fade_deg + axis * LANES + i
         vo = S.fade_dps + axis * LANES + i
         po = S.parked + axis * LANES + i
@@ -528,7 +536,7 @@ def _fade(w, i):
             v_new = 0.0
         w[xo] = x_new
         w[vo] = v_new
-    _write_commands(w, i, w[S.fade_deg + i], w[S.fade_deg + LANES + i], w[S.fade_deg + 2 * LANES + i])
+    _write_commands(w, i, w[S.fade_deg_pitch + i], w[S.fade_deg_roll + i], w[S.fade_deg_yaw + i])
     for off in (O.azhf_fps2, O.amotz_fps2, O.err_fps2, O.kp, O.sc2, O.azol_g, O.accel_filt_g,
                 O.theta_tilt_deg, O.phi_tilt_deg):
         w[off + i] = 0.0
@@ -539,11 +547,11 @@ def _fade(w, i):
 @nb.njit(**LANE)
 def _soft_limit_factors(w, i):
     """The soft-limit factors of this frame's measured positions (the listing's ``*_FTP``)."""
-    ppos = w[S.good + 5 * LANES + i]
+    ppos = w[S.good_theta_meas_deg + i]
     w[T.f_pitch_up + i] = table_factor(w, P.tab_pitch_up + i, LANES, ppos)
     w[T.f_pitch_down + i] = table_factor(w, P.tab_pitch_down + i, LANES, ppos)
-    w[T.f_roll + i] = table_factor(w, P.tab_roll + i, LANES, w[S.good + 6 * LANES + i])
-    w[T.f_yaw + i] = table_factor(w, P.tab_yaw + i, LANES, w[S.good + 7 * LANES + i])
+    w[T.f_roll + i] = table_factor(w, P.tab_roll + i, LANES, w[S.good_phi_meas_deg + i])
+    w[T.f_yaw + i] = table_factor(w, P.tab_yaw + i, LANES, w[S.good_psi_meas_deg + i])
 
 
 # ---------------------------------------------------------------- block kernels
@@ -614,22 +622,22 @@ def core_reset(w, n):
     for i in range(n):
         for r in range(N_STATE):
             w[S[0] + r * LANES + i] = 0.0
-        w[S.good + 2 * LANES + i] = -G_FPS2
-        w[S.good + 8 * LANES + i] = 1.0 / w[P.g_per_v + i]
+        w[S.good_az_fps2 + i] = -G_FPS2
+        w[S.good_accel_meas_v + i] = 1.0 / w[P.g_per_v + i]
         for c in range(N_INPUTS):
-            x = w[U.ax_fps2 + c * LANES + i]
+            x = w[U[0] + c * LANES + i]
             if x >= w[P.u_min + c * LANES + i] and x <= w[P.u_max + c * LANES + i]:
                 w[S.good + c * LANES + i] = x
-        w[S.az_ref_fps2 + i] = w[S.good + 2 * LANES + i]
-        w[S.axpout_fps2 + i] = w[P.ax_scale + i] * w[S.good + i]
-        w[S.aypout_fps2 + i] = w[P.ay_scale + i] * w[S.good + LANES + i]
+        w[S.az_ref_fps2 + i] = w[S.good_az_fps2 + i]
+        w[S.axpout_fps2 + i] = w[P.ax_scale + i] * w[S.good_ax_fps2 + i]
+        w[S.aypout_fps2 + i] = w[P.ay_scale + i] * w[S.good_ay_fps2 + i]
         w[S.yhifilt_fps2 + i] = w[S.aypout_fps2 + i]
-        w[S.phifilt_dps + i] = w[S.good + 3 * LANES + i] * w[P.p_scale + i]
+        w[S.phifilt_dps + i] = w[S.good_p_dps + i] * w[P.p_scale + i]
         if w[P.y_washout_order + i] > 1.0:
             z0, z1, z2 = sos_settle(w, P.y_sos + i, LANES, w[S.aypout_fps2 + i])
-            w[S.y_wash + i] = z0
-            w[S.y_wash + LANES + i] = z1
-            w[S.y_wash + 2 * LANES + i] = z2
+            w[S.y_wash_z0 + i] = z0
+            w[S.y_wash_z1 + i] = z1
+            w[S.y_wash_z2 + i] = z2
         w[S.acc_filt_g + i] = -1.0
         if w[P.startup_listing + i] == 0.0:
             w[S.accz_g + i] = -1.0
@@ -677,13 +685,6 @@ def core_store(w, S_rows, i0, n):
 
 
 @nb.njit(**KERNEL)
-def core_outputs(w, i, out):
-    """Outputs of lane ``i`` into the row ``out`` (N_OUTPUTS)."""
-    for c in range(N_OUTPUTS):
-        out[c] = w[O[0] + c * LANES + i]
-
-
-@nb.njit(**KERNEL)
 def new_block():
     """A zeroed block workspace: the core's ``CORE_SLOTS`` slots of ``LANES``
     values, then the plant's (``cueing.plant.layout.PLANT_SLOTS``, closed loop)."""
@@ -698,3 +699,12 @@ def block_clear(w, n):
     for slot in range(w.shape[0] // LANES):
         for i in range(n):
             w[slot * LANES + i] = 0.0
+
+
+THESIS = register(Algorithm(
+    "thesis", CORE_PARAMS, CORE_STATE, INPUTS, OUTPUTS,
+    bases=dict(params=P[0] // LANES, state=S[0] // LANES, inputs=U[0] // LANES, outputs=O[0] // LANES,
+               scratch=T[0] // LANES),
+    load=core_load, store=core_store, reset=core_reset, frame=core_frame, compile_params=compile_params,
+    scratch=dict(scratch=SCRATCH)))
+"""Gutridge's VPI_MOTION (CW, AF1 and AF2: one system, the algorithm an option of its parameter row)."""

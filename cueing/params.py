@@ -15,7 +15,8 @@ import numpy as np
 
 from cueing.config import CueingConfig
 from cueing.errors import ConfigError
-from cueing.layout import CORE_PARAMS, N_PARAMS, SOS_COEFS, TABLE_POINTS, TABLE_SLOTS
+from cueing.layout import (CORE_PARAMS, N_PARAMS, N_SOS_COEFS, SOS_BQ_A1, SOS_BQ_A2, SOS_BQ_B0, SOS_BQ_B1, SOS_BQ_B2,
+                           SOS_FO_A1, SOS_FO_B0, SOS_FO_B1, TABLE_F, TABLE_N, TABLE_SLOTS, TABLE_X, TILT_MODE)
 
 
 def compile_params(cfg: CueingConfig, dt_s: float) -> np.ndarray:
@@ -34,7 +35,7 @@ def compile_params(cfg: CueingConfig, dt_s: float) -> np.ndarray:
         tau_lp_x_s=max(floor, cfg.surge.tau_lp_s), tau_lp_y_s=max(floor, cfg.sway.tau_lp_s),
         tau_hp_y_s=max(floor, cfg.sway.tau_hp_s), tau_il_s=max(floor, h.tau_il_s), tau_ol_s=h.tau_ol_s,
         tau_hp_p_s=max(floor, cfg.roll.tau_hp_s),
-        tilt_on=float(cfg.tilt.enabled), tilt_mode={"output": 0.0, "command": 1.0, "off": 2.0}[cfg.tilt.mode],
+        tilt_on=float(cfg.tilt.enabled), tilt_mode=TILT_MODE.code(cfg.tilt.mode),
         tilt_rate_theta_dps=cfg.tilt.pitch_rate_limit_dps, tilt_rate_phi_dps=cfg.tilt.roll_rate_limit_dps,
         qdot_lim_dps2=lim.qdot_limit_dps2, rdot_lim_dps2=lim.rdot_limit_dps2,
         feedback_on=float(h.feedback), olhp_on=float(h.algorithm == "AF2"), lpbf_rad_s=h.accel_lp_rad_s,
@@ -59,7 +60,7 @@ def compile_params(cfg: CueingConfig, dt_s: float) -> np.ndarray:
                        + [sf.accel_v_max]),
         u_jump=np.array([sf.accel_jump_fps2] * 3 + [sf.roll_rate_jump_dps, sf.qbar_jump_psf] + [sf.angle_jump_deg] * 3
                         + [sf.accel_v_jump_v]),
-        z_sos=np.zeros(SOS_COEFS), y_sos=np.zeros(SOS_COEFS),
+        z_sos=np.zeros(N_SOS_COEFS), y_sos=np.zeros(N_SOS_COEFS),
     )
     if h.washout_order > 1:
         v["z_sos"] = washout_sos(h.washout_order, v["tau_il_s"], h.washout_zeta, h.washout_wb_rad_s, dt_s)
@@ -102,24 +103,24 @@ def washout_sos(order: int, tau_s: float, zeta: float, wb_rad_s: float, dt_s: fl
     b, a = signal.bilinear([1.0, 0.0, 0.0], [1.0, 2.0 * zeta * w, w * w], fs=1.0 / dt_s)
     b = b / a[0]
     a = a / a[0]
-    out = np.zeros(SOS_COEFS)
-    out[0:3] = b
-    out[3:5] = a[1:]
+    out = np.zeros(N_SOS_COEFS)
+    out[SOS_BQ_B0], out[SOS_BQ_B1], out[SOS_BQ_B2] = b
+    out[SOS_BQ_A1], out[SOS_BQ_A2] = a[1:]
     if order == 3:
         wb = wb_rad_s if wb_rad_s > 0.0 else w
         b1, a1 = signal.bilinear([1.0, 0.0], [1.0, wb], fs=1.0 / dt_s)
-        out[5:7] = b1 / a1[0]
-        out[7] = a1[1] / a1[0]
+        out[SOS_FO_B0], out[SOS_FO_B1] = b1 / a1[0]
+        out[SOS_FO_A1] = a1[1] / a1[0]
     else:
-        out[5] = 1.0  # pass-through first-order section
+        out[SOS_FO_B0] = 1.0  # pass-through first-order section
     return out
 
 
 def table_params(table) -> np.ndarray:
     """Pack a soft-limit table of (deg, factor) points for ``table_factor``."""
     out = np.zeros(TABLE_SLOTS)
-    out[0] = len(table)
+    out[TABLE_N] = len(table)
     for i, (x, y) in enumerate(table):
-        out[1 + i] = x
-        out[1 + TABLE_POINTS + i] = y
+        out[TABLE_X + i] = x
+        out[TABLE_F + i] = y
     return out

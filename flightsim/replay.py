@@ -29,6 +29,7 @@ from cueing.layout import (METRIC_NAMES, N_INPUTS, N_METRICS, N_OUTPUTS, N_STATE
 from cueing.params import compile_params
 from cueing.plant import build_plant
 from cueing.plant.config import PLANT_MODELS
+from cueing.plant.layout import PLANT_OUTPUTS
 from flightsim.configio import to_toml
 from flightsim.errors import FlightsimError
 from flightsim.metrics import LimitCounter, Limits
@@ -36,7 +37,7 @@ from maneuvers.frames import FEEDBACK_COLUMNS, INPUT_COLUMNS, TRUTH_COLUMNS, Fra
 from maneuvers.io import HistoryStream
 
 PLANT_CHOICES = PLANT_MODELS + ("none",)
-FEEDBACK_OUT = FEEDBACK_COLUMNS + TRUTH_COLUMNS  # the plant's five outputs, in its order
+FEEDBACK_OUT = PLANT_OUTPUTS.names  # the plant's outputs, in its order (named as the history's columns)
 N_AIRCRAFT = len(INPUT_COLUMNS) - 1  # ax, ay, az, p, qbar
 
 

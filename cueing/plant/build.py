@@ -24,7 +24,6 @@ HXY_DEN = (1.0, 99.0, 6500.0, 200500.0, 4101000.0)
 # Frequency at which the identified model's gain is matched to the beam kinematics.
 CALIBRATION_RAD_S = 2.0 * math.pi
 
-_MODEL_CODE = {"rigid-beam": L.MODEL_RIGID_BEAM, "identified": L.MODEL_IDENTIFIED, "lti": L.MODEL_LTI}
 
 
 def zoh(a: np.ndarray, b: np.ndarray, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
@@ -185,7 +184,7 @@ def build_plant(cfg: PlantConfig, dt_s: float) -> Plant:
         raise ConfigError("dt_s", f"frame time must be a positive finite number, got {dt_s!r}")
     dt_s = float(dt_s)
     p = np.zeros(L.N_PARAMS)
-    p[L.P_MODEL] = _MODEL_CODE[cfg.model]
+    p[L.P_MODEL] = L.PLANT_MODEL.code(cfg.model)
     p[L.P_DT_S] = dt_s
     p[L.P_PITCH_DEG_PER_V] = 1.0 / cfg.pitch_v_per_deg
     p[L.P_ROLL_DEG_PER_V] = 1.0 / cfg.roll_v_per_deg

@@ -12,10 +12,9 @@ import math
 
 from cueing.errors import ConfigError
 
-LTI_MAX_ORDER = 8
-"""Largest order of the "lti" / "identified" accelerometer-path state space."""
+from cueing.tables import LTI_MAX_ORDER, PLANT_MODEL
 
-PLANT_MODELS = ("rigid-beam", "identified", "lti")
+PLANT_MODELS = PLANT_MODEL.names
 
 IDENTIFIED_BAND_RAD_S = (2.0 * math.pi * 0.1, 2.0 * math.pi * 25.0)
 """The band the thesis measured the pitch accelerometer path in (Sec. 3.3: "0.1 to 25 Hz"), rad/s."""

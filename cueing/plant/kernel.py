@@ -16,12 +16,14 @@ import math
 import numpy as np
 import cueing.jit  # noqa: F401  (first: numba's vector width, see there)
 from numba import njit
+from numba.np.unsafe.ndarray import to_fixed_tuple
 
 from cueing import trig
 from cueing.blocks import LANE, clamp
 from cueing.constants import D2R, G_FPS2
 from cueing.layout import LANES
 from cueing.plant.layout import *  # noqa: F401,F403  (the layout, numba-free: building a plant loads no JIT)
+from cueing.systems import Plant, register
 
 _GAMMA = np.uint64(0x9E3779B97F4A7C15)
 _M1 = np.uint64(0xBF58476D1CE4E5B9)
@@ -32,6 +34,8 @@ _SH31 = np.uint64(31)
 _SH11 = np.uint64(11)
 _TWO_M53 = 2.0 ** -53
 _TWO_PI = 2.0 * math.pi
+_ACC_NEXT = WT + T_ACC_NEXT * LANES  # scratch slots of a block workspace
+_DYN_V = WT + T_DYN_V * LANES
 
 
 @njit(**LANE)
@@ -94,17 +98,17 @@ def _servos(p, po, s, so, st, pitch_cmd_v, roll_cmd_v, yaw_cmd_v):
     p[po + k st], state k at s[so + k st] (st = 1: a row; LANES: a block lane)."""
     dt = p[po + P_DT_S * st]
     u = pitch_cmd_v * p[po + P_PITCH_DEG_PER_V * st]
-    x0 = s[so + S_PITCH * st]
-    x1 = s[so + (S_PITCH + 1) * st]
-    x2 = s[so + (S_PITCH + 2) * st]
-    x3 = s[so + (S_PITCH + 3) * st]
+    x0 = s[so + S_PITCH_Y1_DEG * st]
+    x1 = s[so + S_PITCH_Y1_DOT_DPS * st]
+    x2 = s[so + S_THETA_DEG * st]
+    x3 = s[so + S_THETA_DOT_DPS * st]
     r0 = po + P_PITCH_A * st
     r1 = r0 + 4 * st
     r2 = r0 + 8 * st
     r3 = r0 + 12 * st
     b = po + P_PITCH_B * st
-    s[so + S_PITCH * st] = p[r0] * x0 + p[r0 + st] * x1 + p[r0 + 2 * st] * x2 + p[r0 + 3 * st] * x3 + p[b] * u
-    s[so + (S_PITCH + 1) * st] = (p[r1] * x0 + p[r1 + st] * x1 + p[r1 + 2 * st] * x2 + p[r1 + 3 * st] * x3
+    s[so + S_PITCH_Y1_DEG * st] = p[r0] * x0 + p[r0 + st] * x1 + p[r0 + 2 * st] * x2 + p[r0 + 3 * st] * x3 + p[b] * u
+    s[so + S_PITCH_Y1_DOT_DPS * st] = (p[r1] * x0 + p[r1 + st] * x1 + p[r1 + 2 * st] * x2 + p[r1 + 3 * st] * x3
                                   + p[b + st] * u)
     th = p[r2] * x0 + p[r2 + st] * x1 + p[r2 + 2 * st] * x2 + p[r2 + 3 * st] * x3 + p[b + 2 * st] * u
     thd = p[r3] * x0 + p[r3 + st] * x1 + p[r3 + 2 * st] * x2 + p[r3 + 3 * st] * x3 + p[b + 3 * st] * u
@@ -148,7 +152,7 @@ def _outputs(p, po, s, so, st, white_v, lti_dyn_v, y, yo, yst):
     g_up = G_FPS2 * trig.cos(theta * D2R) * trig.cos(phi * D2R)
     sens = p[po + P_SENS_V_PER_FPS2 * st]
     c = po + P_PITCH_C_ALPHA * st
-    x = so + S_PITCH * st
+    x = so + S_PITCH_Y1_DEG * st
     alpha = p[c] * s[x] + p[c + st] * s[x + st] + p[c + 2 * st] * s[x + 2 * st] + p[c + 3 * st] * s[x + 3 * st]
     thetadot = s[so + S_THETA_DOT_DPS * st]
     rate = p[po + P_PITCH_RATE_DPS * st]
@@ -176,16 +180,16 @@ def _outputs(p, po, s, so, st, white_v, lti_dyn_v, y, yo, yst):
 
 @njit(**LANE)
 def _lti_step(pp, ps, pitch_cmd_v):
-    """identified / lti: x_a' = A_a x_a + B_a u_pitch_v (ZOH) of one plant row."""
+    """identified / lti: x_a' = A_a x_a + B_a u_pitch_v (ZOH) of one plant row (x_a read
+    first into a fixed tuple: the update in place needs no scratch in the state)."""
     n = np.int64(pp[P_ACC_N])
+    x = to_fixed_tuple(ps[S_ACC:S_ACC + LTI_MAX_ORDER], LTI_MAX_ORDER)
     for i in range(n):
         acc = pp[P_ACC_B + i] * pitch_cmd_v
         row = P_ACC_A + i * LTI_MAX_ORDER
         for j in range(n):
-            acc += pp[row + j] * ps[S_ACC + j]
-        ps[S_ACC_NEXT + i] = acc
-    for i in range(n):
-        ps[S_ACC + i] = ps[S_ACC_NEXT + i]
+            acc += pp[row + j] * x[j]
+        ps[S_ACC + i] = acc
 
 
 @njit(**LANE)
@@ -238,10 +242,10 @@ def _lti_block(w, n, nmax, step):
     """The accelerometer-path state space of lanes 0 .. n-1 (orders <= nmax),
     row by row with the lanes innermost, in the order of ``_lti_step`` /
     ``_lti_output`` (a lane adds the terms of its own order only). ``step``:
-    x_a' = A_a x_a + B_a u first. Leaves C_a x_a + D_a u in ``WT_DYN_V``."""
+    x_a' = A_a x_a + B_a u first. Leaves C_a x_a + D_a u in ``_DYN_V``."""
     if step:
         for r in range(nmax):
-            nxt = WS + (S_ACC_NEXT + r) * LANES
+            nxt = _ACC_NEXT + r * LANES
             for i in range(n):
                 w[nxt + i] = w[WP + (P_ACC_B + r) * LANES + i] * w[WS + S_PITCH_CMD_V * LANES + i]
             for c in range(nmax):
@@ -254,45 +258,48 @@ def _lti_block(w, n, nmax, step):
             for i in range(n):
                 inside = r < w[WP + P_ACC_N * LANES + i]
                 x = w[WS + (S_ACC + r) * LANES + i]
-                w[WS + (S_ACC + r) * LANES + i] = w[WS + (S_ACC_NEXT + r) * LANES + i] if inside else x
+                w[WS + (S_ACC + r) * LANES + i] = w[_ACC_NEXT + r * LANES + i] if inside else x
     for i in range(n):
-        w[WT_DYN_V + i] = w[WP + P_ACC_D * LANES + i] * w[WS + S_PITCH_CMD_V * LANES + i]
+        w[_DYN_V + i] = w[WP + P_ACC_D * LANES + i] * w[WS + S_PITCH_CMD_V * LANES + i]
     for c in range(nmax):
         for i in range(n):
-            acc = w[WT_DYN_V + i]
+            acc = w[_DYN_V + i]
             inside = c < w[WP + P_ACC_N * LANES + i]
             term = w[WP + (P_ACC_C + c) * LANES + i] * w[WS + (S_ACC + c) * LANES + i]
-            w[WT_DYN_V + i] = acc + term if inside else acc
+            w[_DYN_V + i] = acc + term if inside else acc
 
 
 @njit(**LANE)
-def plant_block_step(w, n, pitch_v, roll_v, yaw_v, frame_index, nmax, noise):
-    """``plant_step`` for lanes 0 .. n-1 of block workspace ``w``: commands at
-    w[pitch_v + i] etc., outputs of sample ``frame_index + 1`` to ``WY``.
+def plant_block_step(w, n, command_at, frame_index, ctx):
+    """``plant_step`` for lanes 0 .. n-1 of block workspace ``w``: the commands
+    (``PLANT_INPUTS``, in that order) at w[command_at[k] + i], outputs of sample
+    ``frame_index + 1`` to ``WY``. ``ctx`` (``plant_block_load``): (nmax, noise),
     ``nmax``: the largest accelerometer-path order of the block's lanes;
     ``noise``: NOISE_OFF, NOISE_LANES or NOISE_SHARED (``plant_block_load``):
     with one seed for the block, one normal_pair serves every lane (the same
     bits as drawing it lane by lane)."""
+    pitch_v, roll_v, yaw_v = command_at
+    nmax, noise = ctx
     for i in range(n):
         _servos(w, WP + i, w, WS + i, LANES, w[pitch_v + i], w[roll_v + i], w[yaw_v + i])
     if nmax > 0:
         _lti_block(w, n, nmax, True)
     else:
         for i in range(n):
-            w[WT_DYN_V + i] = 0.0
+            w[_DYN_V + i] = 0.0
     if noise == NOISE_SHARED:
         n1, n2 = normal_pair(w[WP + P_SEED * LANES], frame_index + 1)
         for i in range(n):
             white_v = _drift_and_noise(w, WP + i, w, WS + i, LANES, n1, n2)
-            _outputs(w, WP + i, w, WS + i, LANES, white_v, w[WT_DYN_V + i], w, WY + i, LANES)
+            _outputs(w, WP + i, w, WS + i, LANES, white_v, w[_DYN_V + i], w, WY + i, LANES)
     elif noise == NOISE_LANES:
         for i in range(n):
             n1, n2 = normal_pair(w[WP + P_SEED * LANES + i], frame_index + 1)
             white_v = _drift_and_noise(w, WP + i, w, WS + i, LANES, n1, n2)
-            _outputs(w, WP + i, w, WS + i, LANES, white_v, w[WT_DYN_V + i], w, WY + i, LANES)
+            _outputs(w, WP + i, w, WS + i, LANES, white_v, w[_DYN_V + i], w, WY + i, LANES)
     else:
         for i in range(n):
-            _outputs(w, WP + i, w, WS + i, LANES, 0.0, w[WT_DYN_V + i], w, WY + i, LANES)
+            _outputs(w, WP + i, w, WS + i, LANES, 0.0, w[_DYN_V + i], w, WY + i, LANES)
 
 
 @njit(**LANE)
@@ -321,3 +328,10 @@ def plant_block_store(w, PS, i0, n):
     for i in range(n):
         for r in range(N_STATE):
             PS[i0 + i, r] = w[WS + r * LANES + i]
+
+
+MOTION_BASE = register(Plant(
+    "motion-base", PLANT_PARAMS, PLANT_STATE, PLANT_INPUTS, PLANT_OUTPUTS, WY // LANES,
+    load=plant_block_load, step=plant_block_step, store=plant_block_store, output=plant_output))
+"""The motion base (``docs/plant.md``): one kernel for the rigid-beam, identified and lti models
+(``P_MODEL``, a ``PLANT_MODEL`` code), so a block may mix them, row by row."""

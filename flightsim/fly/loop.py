@@ -42,7 +42,7 @@ import numpy as np
 from cueing.aot import closed_loop_state, run_closed_loop_chunk
 from cueing.config import CueingConfig
 from cueing.core import compile_params
-from cueing.layout import METRIC_NAMES, N_METRICS, N_OUTPUTS, OUTPUT_NAMES
+from cueing.layout import COMMANDS, INTERNALS, METRIC_NAMES, N_METRICS, N_OUTPUTS, OUTPUT_NAMES
 from cueing.plant import N_OUT as N_PLANT_OUT
 from cueing.plant import build_plant
 from flightsim.errors import FlightsimError
@@ -67,9 +67,9 @@ AIRCRAFT_STATE = ("lat_deg", "lon_deg", "alt_ft", "phi_deg", "theta_deg", "psi_d
 TANKER_STATE = ("lat_deg", "lon_deg", "alt_ft", "phi_deg", "theta_deg", "psi_deg", "ktas", "hdot_fps")
 FORMATION_ERROR = ("dx_ft", "dy_ft", "dz_ft", "vx_fps", "vy_fps", "vz_fps", "in_formation")
 PILOT_CONTROLS = ("pitch_stick", "roll_stick", "throttle", "theta_cmd_deg", "phi_cmd_deg", "vx_cmd_fps")
-# the cueing outputs split the way the recording's topics are
-COMMAND = OUTPUT_NAMES[:6]
-INTERNAL = OUTPUT_NAMES[6:]
+# the cueing outputs split the way the recording's topics are (the commands come first)
+COMMAND = COMMANDS
+INTERNAL = INTERNALS
 PLANT_FEEDBACK = FEEDBACK_COLUMNS
 PLANT_TRUTH = TRUTH_COLUMNS
 RECEIVER_READS = ("position/lat-geod-rad", "position/long-gc-rad", "position/h-sl-ft", "attitude/phi-rad",

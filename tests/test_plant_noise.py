@@ -212,14 +212,14 @@ def test_block_plants_compute_what_single_plants_compute(plants, how):
     ps_rows = ps.copy()
     n = len(plants)
     w = new_block()
-    nmax, noisy_any = plant_block_load(w, pp, ps, 0, n)
-    assert noisy_any == how
-    cmd = np.array([0, 1, 2]) * LANES  # three slots of lanes at the start of the workspace hold the commands
+    ctx = plant_block_load(w, pp, ps, 0, n)
+    assert ctx[1] == how
+    cmd = tuple(k * LANES for k in range(3))  # three slots of lanes at the start of the workspace hold the commands
     out = np.zeros(N_OUT)
     for k in range(300):
         v = 0.05 * np.sin(0.02 * k + np.arange(n))
         w[cmd[0]:cmd[0] + n], w[cmd[1]:cmd[1] + n], w[cmd[2]:cmd[2] + n] = v, -v, 0.5 * v
-        plant_block_step(w, n, cmd[0], cmd[1], cmd[2], k, nmax, noisy_any)
+        plant_block_step(w, n, cmd, k, ctx)
         for i, p in enumerate(plants):
             plant_step(p.params, ps_rows[i], v[i], -v[i], 0.5 * v[i], k, out)
             np.testing.assert_array_equal(w[WY + i:WY + i + N_OUT * LANES:LANES], out)

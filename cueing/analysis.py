@@ -18,12 +18,13 @@ import dataclasses
 
 import numpy as np
 
-from cueing.batch import closed_loop_frame
+from cueing.batch import THESIS_LOOP
 from cueing.config import CueingConfig
 from cueing.constants import G_FPS2
-from cueing.core import compile_params, core_load, core_store, new_block
+from cueing.core import new_block
 from cueing.layout import N_AIRCRAFT_INPUTS, N_STATE, S_FRAME_J, U_AZ_FPS2, U_QBAR_PSF
-from cueing.plant import N_OUT, build_plant, plant_output
+from cueing.plant import N_OUT, build_plant
+from cueing.systems import drivers
 
 STABILITY_MARGIN = 1e-3  # |pole| above 1 + this is unstable (growth faster than ~0.06/s at 60 Hz)
 SETTLE_FRAMES = 300  # past the 85-frame accelerometer calibration
@@ -35,11 +36,13 @@ def _quiet(cfg: CueingConfig) -> CueingConfig:
 
 
 class _Loop:
-    """One closed-loop frame (``cueing.batch.closed_loop_frame``, one lane) as a
-    function of the stacked state z = (core state, plant state, plant outputs)."""
+    """One frame of the thesis loop (``cueing.batch.THESIS_LOOP``'s ``closed_loop_frame``, one
+    lane) as a function of the stacked state z = (core state, plant state, plant outputs)."""
 
     def __init__(self, cfg: CueingConfig, dt_s: float, qbar_psf: float):
-        self.p = compile_params(cfg, dt_s)[None, :]
+        self.core, self.base = THESIS_LOOP.algorithm, THESIS_LOOP.plant
+        self.closed_loop_frame = drivers(THESIS_LOOP).closed_loop_frame
+        self.p = self.core.compile_params(cfg, dt_s)[None, :]
         self.plant = build_plant(cfg.plant, dt_s)
         self.pp = self.plant.params[None, :]
         self.a_in = np.zeros(N_AIRCRAFT_INPUTS)
@@ -52,9 +55,9 @@ class _Loop:
         s = z[None, :N_STATE].copy()
         ps = z[None, N_STATE:N_STATE + self.n_ps].copy()
         y = z[None, N_STATE + self.n_ps:].copy()
-        core_load(self.w, self.p, s, 0, 1)
-        closed_loop_frame(self.w, 1, self.pp, ps, y, 0, self.a_in, k)
-        core_store(self.w, s, 0, 1)
+        self.core.load(self.w, self.p, s, 0, 1)
+        self.closed_loop_frame(self.w, 1, self.pp, ps, y, 0, self.a_in, k)
+        self.core.store(self.w, s, 0, 1)
         return np.concatenate([s[0], ps[0], y[0]])
 
     def step(self, z: np.ndarray) -> np.ndarray:
@@ -63,7 +66,7 @@ class _Loop:
     def settled(self) -> np.ndarray:
         ps = self.plant.initial_state()
         y = np.zeros(N_OUT)
-        plant_output(self.plant.params, ps, 0, y)
+        self.base.output(self.plant.params, ps, 0, y)
         z = self.frame(np.concatenate([np.zeros(N_STATE), ps, y]), 0)
         for _ in range(SETTLE_FRAMES - 1):
             z = self.step(z)

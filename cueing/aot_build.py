@@ -1,7 +1,8 @@
 """Ahead-of-time compilation of the serial frame drivers (numba.pycc), run at install.
 
 The exported functions are ``cueing.batch``'s own serial drivers (of chunks,
-and of a sweep's recording runs), compiled
+and of a sweep's recording runs: those the one factory, ``cueing.drivers.make_drivers``,
+makes for ``cueing.batch.THESIS_LOOP``), compiled
 from the same source the JIT compiles (their ``py_func``, with every kernel
 they call inlined or linked in), into the extension module
 ``cueing._aot_drivers``, which loads with numpy alone. ``cueing.aot`` picks

@@ -155,3 +155,42 @@ def test_a_name_is_registered_once_and_a_loop_needs_every_plant_input_driven():
     with pytest.raises(ValueError, match="overlap"):
         Algorithm("clash", GAIN_PARAMS, GAIN_STATE, GAIN_INPUTS, GAIN_OUTPUTS, dict(BASES, state=1),
                   load=gain_load, store=gain_store, reset=gain_reset, frame=gain_frame)
+
+
+def test_the_factory_gives_the_new_loop_its_recording_and_open_loop_drivers_too():
+    # the recording driver writes only the columns asked for, each equal to the full closed loop's
+    inputs, dt = _fc1_inputs()
+    inputs = inputs[:600]
+    t = inputs.shape[0]
+    rows = np.zeros((2, N_GAIN_PARAMS))
+    rows[:, GAIN_PARAMS.row["k_deg_per_fps2"]] = (0.7, 1.2)
+    rows[:, GAIN_PARAMS.row["az_ref_fps2"]] = -G_FPS2
+    rows[:, GAIN_PARAMS.row["pitch_min_deg"]] = -10.0
+    rows[:, GAIN_PARAMS.row["pitch_max_deg"]] = 20.0
+    rows[:, GAIN_PARAMS.row["pitch_v_per_deg"]] = 0.5
+    base = build_plant(PlantConfig(model="identified"), dt)
+    loop = ClosedLoop(GAIN, plant("motion-base"), Wiring(sensors=(("theta_meas_deg", "theta_meas_deg"),)))
+    d = drivers(loop)
+
+    def state():
+        return np.zeros((2, 1)), np.tile(base.initial_state(), (2, 1)), np.zeros((2, PLANT_OUTPUTS.size))
+
+    out = np.zeros((2, t, GAIN_OUTPUTS.size))
+    fb = np.zeros((2, t, PLANT_OUTPUTS.size))
+    d.closed_loop_ser(rows, base.params[None, :], *state(), inputs, out, fb, np.zeros((2, N_METRICS)), 0,
+                      np.zeros(BLOCK_LEN))
+    out_at = np.array([GAIN.at("outputs", "pitch_cmd_v")], dtype=np.int64)
+    fb_at = np.array([plant("motion-base").at("accel_meas_v")], dtype=np.int64)
+    rec_out, rec_fb = np.zeros((1, 2, t)), np.zeros((1, 2, t))
+    none = np.zeros(0, dtype=np.int64)
+    d.record_ser(rows, base.params[None, :], *state(), inputs, out_at, rec_out, fb_at, rec_fb, none, none,
+                 np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(2))
+    np.testing.assert_array_equal(rec_out[0], out[:, :, GAIN_OUTPUTS.row["pitch_cmd_v"]])
+    np.testing.assert_array_equal(rec_fb[0], fb[:, :, PLANT_OUTPUTS.row["accel_meas_v"]])
+    # open loop: the history's measured pitch in, echoed out; the command as closed loop (it reads a_z only)
+    u = np.column_stack([inputs[:, AIRCRAFT_INPUTS.index("az_fps2")], np.linspace(-1.0, 1.0, t)])
+    o = np.zeros((2, t, GAIN_OUTPUTS.size))
+    d.open_loop_ser(rows, np.zeros((2, 1)), u, o, 0, np.zeros(BLOCK_LEN))
+    np.testing.assert_array_equal(o[:, :, GAIN_OUTPUTS.row["theta_echo_deg"]], np.tile(u[:, 1], (2, 1)))
+    np.testing.assert_array_equal(o[:, :, GAIN_OUTPUTS.row["theta_cmd_deg"]],
+                                  out[:, :, GAIN_OUTPUTS.row["theta_cmd_deg"]])

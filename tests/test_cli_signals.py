@@ -180,19 +180,26 @@ def test_a_signal_between_a_temporary_and_its_writer_leaves_nothing(tmp_path, lo
 
 def test_a_signal_the_instant_the_handlers_are_in_place_is_one_line_and_130(monkeypatch, capsys):
     """The signal of the first test at its earliest, made certain: it lands on the bytecode right after
-    the handler is installed (under load the process can be descheduled there), before any command."""
+    the last handler is installed (under load the process can be descheduled there), before any command.
+    The caller's handlers are set here (a test worker may inherit an ignored SIGINT, which main keeps)."""
     from flightsim import cli, interrupts
 
     install = signal.signal
+    callers = {signal.SIGINT: signal.default_int_handler, signal.SIGTERM: signal.SIG_DFL}
+    saved = {sig: install(sig, h) for sig, h in callers.items()}
 
     def install_then_interrupt(sig, handler):
         old = install(sig, handler)
-        if sig == signal.SIGTERM and handler is interrupts._on_signal:
+        if sig == interrupts.INTERRUPTS[-1] and handler is interrupts._on_signal:
             os.kill(os.getpid(), signal.SIGINT)
         return old
 
-    before = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
     monkeypatch.setattr(signal, "signal", install_then_interrupt)
-    assert cli.main(["presets"]) == 128 + signal.SIGINT
+    try:
+        assert cli.main(["presets"]) == 128 + signal.SIGINT
+        after = {sig: signal.getsignal(sig) for sig in callers}
+    finally:
+        for sig, h in saved.items():
+            install(sig, h)
     assert capsys.readouterr().err.splitlines() == ["flightsim: interrupted"]
-    assert {sig: signal.getsignal(sig) for sig in before} == before  # a library caller's handlers put back
+    assert after == callers  # a library caller's handlers put back

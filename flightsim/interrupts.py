@@ -12,12 +12,19 @@ meanwhile is delivered when the block ends, never inside it. Helper processes
 mask: the mask alone does not cover numba's worker threads (a signal delivered
 to one still runs the handler in the main thread), and the flag alone does not
 hold Python's own ``KeyboardInterrupt`` of a library caller that did not catch.
+
+A handler's ``Stopped`` can land where Python drops exceptions (a weakref
+callback, a ``__del__``: "Exception ignored in ..."); :func:`catch` sets
+``sys.unraisablehook`` to keep such a one, and :func:`check` raises it again:
+at the start of every outermost :func:`held` (so no output is moved into place
+after a lost interrupt) and where the command line's run returns.
 """
 
 from __future__ import annotations
 
 import contextlib
 import signal
+import sys
 
 INTERRUPTS = (signal.SIGINT, signal.SIGTERM)
 _MASKS = hasattr(signal, "pthread_sigmask")  # POSIX; elsewhere the flag alone holds
@@ -38,6 +45,8 @@ class Stopped(BaseException):
 _deferred: list[int] = []  # signals received inside held()
 _depth = 0                 # held() blocks open
 _received: list[int] = []  # the signal that stops this run, kept after its Stopped is raised
+_lost: list[int] = []      # a Stopped that Python dropped (raised in a weakref callback, a __del__)
+_hooks: list = []          # the unraisablehook catch() replaced
 
 
 def _on_signal(signum, frame):
@@ -56,6 +65,9 @@ def catch(handlers: dict) -> None:
     kept; outside the main thread nothing changes). ``handlers`` takes each handler replaced, for
     :func:`release`, before it is replaced: a signal at that very instant still finds it put back."""
     _received.clear()
+    _lost.clear()
+    _hooks.append(sys.unraisablehook)
+    sys.unraisablehook = _keep_lost
     for sig in INTERRUPTS:
         old = signal.getsignal(sig)
         if old is not signal.SIG_IGN:
@@ -67,11 +79,27 @@ def catch(handlers: dict) -> None:
                 break
 
 
+def _keep_lost(unraisable) -> None:
+    if isinstance(unraisable.exc_value, Stopped):
+        _lost.append(unraisable.exc_value.signum)
+    else:
+        _hooks[-1](unraisable)
+
+
 def release(handlers: dict, ignore: bool = False) -> None:
     """Undo :func:`catch`: the handlers back (or, with ``ignore``, both ignored from here on)."""
     _received.clear()  # a library call after this run (in the same process) is not stopped by its signal
+    _lost.clear()
+    if _hooks:
+        sys.unraisablehook = _hooks.pop()
     for sig, old in handlers.items():
         signal.signal(sig, signal.SIG_IGN if ignore else old)
+
+
+def check() -> None:
+    """Raise again the :class:`Stopped` Python dropped, if one was (see the module's docstring)."""
+    if _lost:
+        raise Stopped(_lost.pop())
 
 
 def stop_received() -> int | None:
@@ -85,6 +113,8 @@ def stop_received() -> int | None:
 def held():
     """SIGINT and SIGTERM held back inside the block (nested blocks too), delivered at its end."""
     global _depth
+    if not _depth:
+        check()
     mask = None
     _depth += 1
     try:

@@ -178,28 +178,56 @@ def test_a_signal_between_a_temporary_and_its_writer_leaves_nothing(tmp_path, lo
     assert list(out_dir.iterdir()) == []
 
 
-def test_a_signal_the_instant_the_handlers_are_in_place_is_one_line_and_130(monkeypatch, capsys):
+_INSTANT = """
+import os, signal, sys
+from flightsim import cli, interrupts
+install = signal.signal
+def install_then_interrupt(sig, handler):
+    old = install(sig, handler)
+    if sig == interrupts.INTERRUPTS[-1] and handler is interrupts._on_signal:
+        os.kill(os.getpid(), signal.SIGINT)
+    return old
+signal.signal = install_then_interrupt
+code = cli.main(["presets"])
+signal.signal = install
+print(code, signal.getsignal(signal.SIGINT) is signal.default_int_handler, signal.getsignal(signal.SIGTERM))
+"""
+
+_LOST = """
+import gc, os, signal, sys, weakref
+from flightsim import cli
+from flightsim.cli import app
+def run(argv):
+    class Thing: pass
+    thing = Thing()
+    ref = weakref.ref(thing, lambda r: (os.kill(os.getpid(), signal.SIGINT), None))  # the handler runs in the callback
+    del thing
+    gc.collect()
+    print("the run went on", ref() is None)
+    return 0
+app._run = run
+print(cli.main(["presets"]), sys.unraisablehook is sys.__unraisablehook__)
+"""
+
+
+def _python(code: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60,
+                          env={**os.environ, "PYTHONPATH": str(Path(__file__).parents[1])})
+
+
+def test_a_signal_the_instant_the_handlers_are_in_place_is_one_line_and_130():
     """The signal of the first test at its earliest, made certain: it lands on the bytecode right after
-    the last handler is installed (under load the process can be descheduled there), before any command.
-    The caller's handlers are set here (a test worker may inherit an ignored SIGINT, which main keeps)."""
-    from flightsim import cli, interrupts
+    the last handler is installed (under load the process can be descheduled there), before any
+    command. A process of its own: the caller's handlers are Python's defaults, put back after."""
+    r = _python(_INSTANT)
+    assert r.stdout.split() == [str(128 + signal.SIGINT), "True", str(signal.Handlers.SIG_DFL)], r.stderr
+    assert r.stderr.splitlines() == ["flightsim: interrupted"]
 
-    install = signal.signal
-    callers = {signal.SIGINT: signal.default_int_handler, signal.SIGTERM: signal.SIG_DFL}
-    saved = {sig: install(sig, h) for sig, h in callers.items()}
 
-    def install_then_interrupt(sig, handler):
-        old = install(sig, handler)
-        if sig == interrupts.INTERRUPTS[-1] and handler is interrupts._on_signal:
-            os.kill(os.getpid(), signal.SIGINT)
-        return old
-
-    monkeypatch.setattr(signal, "signal", install_then_interrupt)
-    try:
-        assert cli.main(["presets"]) == 128 + signal.SIGINT
-        after = {sig: signal.getsignal(sig) for sig in callers}
-    finally:
-        for sig, h in saved.items():
-            install(sig, h)
-    assert capsys.readouterr().err.splitlines() == ["flightsim: interrupted"]
-    assert after == callers  # a library caller's handlers put back
+def test_an_interrupt_python_dropped_still_stops_the_run():
+    """A handler's Stopped raised inside a weakref callback, which Python reports as "Exception ignored"
+    and drops: the run is still interrupted (130, one line, no "Exception ignored" text), and the
+    unraisable hook is Python's again after it."""
+    r = _python(_LOST)
+    assert r.stdout.splitlines() == ["the run went on True", f"{128 + signal.SIGINT} True"], r.stderr
+    assert r.stderr.splitlines() == ["flightsim: interrupted"]

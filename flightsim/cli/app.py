@@ -61,7 +61,9 @@ def _main(argv: list[str] | None) -> int:
     handlers = {}
     try:
         interrupts.catch(handlers)
-        return _run(argv)
+        code = _run(argv)
+        interrupts.check()
+        return code
     except (interrupts.Stopped, KeyboardInterrupt) as exc:
         from maneuvers.atomic import discard_open
 

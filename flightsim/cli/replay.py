@@ -182,6 +182,7 @@ def run_replay(history: str, specs: list[str], plant: str | None, settings: list
                                             f"replay {history}"))
         done = 0
         for chunk in stream.chunks():
+            interrupts.check()
             if overrides:
                 chunk = apply_overrides(chunk, overrides)
             results = run.run(chunk)

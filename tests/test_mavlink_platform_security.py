@@ -5,7 +5,8 @@ from __future__ import annotations
 import json
 import math
 import os
-import re
+import select
+import socket
 import subprocess
 import sys
 import threading
@@ -22,7 +23,8 @@ from mavlink_listener import free_port  # noqa: E402
 from cueing.presets import load_config  # noqa: E402
 from flightsim.cli import main  # noqa: E402
 from flightsim.errors import FlightsimError  # noqa: E402
-from flightsim.mavlink.link import KEY_BYTES, read_key  # noqa: E402
+from flightsim.mavlink.link import (FLOOR_LEAD_S, KEY_BYTES, MAVLINK_EPOCH_UNIX_S, SIGNING_TICKS_PER_S,  # noqa: E402
+                                    FloorFile, floor_path, read_key, signing_clock)
 from flightsim.mavlink.platform import (BASE_COMPONENT, REST_DEG, SYSTEM_ID, TYPE_MASK,  # noqa: E402
                                         NetworkedPlant, PlatformServer)
 from flightsim.mavlink.proxy import LossyProxy  # noqa: E402
@@ -45,10 +47,10 @@ def key_file(tmp_path_factory):
     return path
 
 
-def start_base(port, *extra):
+def start_base(port, *extra, umask=-1):
     """``flightsim platform`` as its own process; returns once it listens."""
     proc = subprocess.Popen([sys.executable, "-m", "flightsim.cli", "platform", "--listen", f"udpin:127.0.0.1:{port}",
-                             *extra], stderr=subprocess.PIPE, text=True, env=env())
+                             *extra], stderr=subprocess.PIPE, text=True, env=env(), umask=umask)
     lines = []
     read_until(proc, lines, "listening")
     return proc, lines
@@ -173,10 +175,10 @@ class ThreadBase:
         self.srv.close()
 
 
-def moving_client(port, key, frames=240):
+def moving_client(port, key, frames=240, floor=None):
     """A client that has flown ``frames`` frames of a sine in pitch and roll on the base (not closed)."""
     from test_mavlink_platform import inputs, run
-    c = NetworkedPlant(f"udpout:127.0.0.1:{port}", load_config("final", []), DT, key=key, wait_s=2.0)
+    c = NetworkedPlant(f"udpout:127.0.0.1:{port}", load_config("final", []), DT, key=key, wait_s=2.0, floor=floor)
     c.connect()
     run(c.closed_loop_chunk, inputs(frames * DT))
     return c
@@ -320,3 +322,112 @@ def test_a_key_mismatch_is_refused_on_both_sides_and_said_at_the_start(key_file)
         assert signed.srv.owner is None and signed.srv.plant is None
     finally:
         signed.stop()
+
+
+# ---------------------------------------------------------------- replay across a restart
+
+def stamp_of(datagram: bytes) -> int:
+    """A signed MAVLink 2 packet's signing timestamp (bytes -12..-6: after the link id, before the signature)."""
+    return int.from_bytes(datagram[-12:-6], "little")
+
+
+def drain(sock) -> list[bytes]:
+    got = []
+    while select.select([sock], [], [], 0.2)[0]:
+        got.append(sock.recv(65536))
+    return got
+
+
+def private(path) -> bool:
+    return os.stat(path).st_mode & 0o777 == 0o600
+
+
+@pytest.mark.parametrize("end", ["stopped", "killed"])
+def test_packets_captured_before_a_restart_are_refused_as_replayed_and_a_new_flight_still_opens_a_session(
+        tmp_path, capsys, end):
+    """A session's signed packets, captured on the path; the base stopped after it (SIGTERM) or killed
+    in it (SIGKILL); restarted on the same key, it refuses every captured packet as replayed, answers
+    none, and a new flight opens a session, its client signing above every timestamp it used before."""
+    key_file = tmp_path / "base.key"
+    assert main(["platform", "--new-key", str(key_file)]) == 0
+    key = read_key(str(key_file))
+    base_floor, client_floor = floor_path(str(key_file), "base"), floor_path(str(key_file), "client")
+    port = free_port()
+    proc, lines = start_base(port, "--key-file", str(key_file), umask=0)      # umask 0: the floor is still 0600
+    cap = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    cap.bind(("127.0.0.1", 0))
+    tap = LossyProxy(port, mirror=cap.getsockname())
+    try:
+        c = moving_client(tap.port, key, 90, floor=FloorFile(client_floor))
+        if end == "killed":
+            proc.kill()                          # mid-session: the floor on disk is the reservation
+            proc.communicate(timeout=30)
+        c.close()                                # its end of session: captured too
+        if end == "stopped":
+            read_until(proc, lines, "the base is free")
+            stop_base(proc, lines)
+    finally:
+        tap.close()
+    captured = drain(cap)
+    assert "no floor file" in "".join(lines) and private(base_floor) and private(client_floor)
+    floor_s = int(open(base_floor).read()) / SIGNING_TICKS_PER_S + MAVLINK_EPOCH_UNIX_S
+    assert len(captured) > 90 and max(map(stamp_of, captured)) < int(open(base_floor).read())
+    if end == "killed":                          # at most the lead ahead; a client is refused until it passes
+        assert floor_s - time.time() < FLOOR_LEAD_S
+    proc, lines = start_base(port, "--key-file", str(key_file))
+    try:
+        replayer = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        replayer.connect(("127.0.0.1", port))
+        for d in captured:
+            replayer.send(d)
+            time.sleep(0.001)
+        assert drain(replayer) == []             # no answer to any of them
+        time.sleep(max(0.0, floor_s - time.time()))
+        used = int(open(client_floor).read())
+        cap2 = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        cap2.bind(("127.0.0.1", 0))
+        tap = LossyProxy(port, mirror=cap2.getsockname())
+        try:
+            net, _ = fly(tmp_path, "new", capsys, "--platform", f"udpout:127.0.0.1:{tap.port}", "--key-file",
+                         str(key_file), "--platform-wait-s", "5", duration=4)
+        finally:
+            tap.close()
+        read_until(proc, lines, "the base is free")
+    finally:
+        log = stop_base(proc, lines)
+    assert net["platform"]["frames_without_feedback"] == 0 and log.count("owner:") == 1
+    assert min(map(stamp_of, drain(cap2))) > used                   # the client never signs at or below it
+    assert log.strip().splitlines()[-2] == f"flightsim platform: refused: {len(captured)} replayed", log
+
+
+def test_a_corrupt_or_shared_floor_file_is_a_one_line_error_and_one_ahead_is_said(tmp_path, key_file, capsys):
+    floor = tmp_path / "k.key.base-floor"
+    key = tmp_path / "k.key"
+    key.write_text(key_file.read_text())
+    key.chmod(0o600)
+    listen = ("--listen", f"udpin:127.0.0.1:{free_port()}")
+    floor.write_text("12x4\n")
+    floor.chmod(0o600)
+    assert main(["platform", *listen, "--key-file", str(key)]) == 2
+    floor.write_text(f"{signing_clock()}\n")
+    floor.chmod(0o644)
+    assert main(["platform", *listen, "--key-file", str(key)]) == 2
+    cfloor = tmp_path / "k.key.client-floor"
+    cfloor.write_text("\n")
+    cfloor.chmod(0o600)
+    assert main(["fly", "fc1", "--duration", "1", "--no-plot", "--out", str(tmp_path / "x.mcap"),
+                 "--platform", f"udpout:127.0.0.1:{free_port()}", "--key-file", str(key)]) == 2
+    err = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("flightsim: error:")]
+    assert len(err) == 3 and "not a signing timestamp" in err[0] and str(floor) in err[0]
+    assert "floor file" in err[1] and "others may read it (mode 0644)" in err[1]
+    assert "not a signing timestamp" in err[2] and str(cfloor) in err[2]
+    assert not (tmp_path / "x.mcap").exists()
+    # a floor an hour ahead of the clock (a clock set back): kept, and said
+    floor.chmod(0o600)
+    floor.write_text(f"{signing_clock() + 3600 * SIGNING_TICKS_PER_S}\n")
+    said = []
+    srv = PlatformServer(f"udpin:127.0.0.1:{free_port()}", load_config("final", []), said.append,
+                         key=read_key(str(key)), floor=FloorFile(str(floor)))
+    srv.close()
+    assert any("3600 s ahead of this clock" in s for s in said), said
+    assert int(floor.read_text()) > signing_clock() + 3590 * SIGNING_TICKS_PER_S and private(floor)

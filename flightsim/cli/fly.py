@@ -66,11 +66,12 @@ def fly_cmd(
         raise FlightsimError("--key-file: signs the --platform link; give --platform too")
     if platform_wait_s is not None and not 0 <= platform_wait_s <= 10:
         raise FlightsimError(f"--platform-wait-s: must be from 0 to 10 s, got {platform_wait_s:g}")
-    platform_key = None
+    platform_key = platform_floor = None
     if key_file is not None:
-        from flightsim.mavlink.link import read_key
+        from flightsim.mavlink.link import FloorFile, floor_path, read_key
 
         platform_key = read_key(key_file)
+        platform_floor = FloorFile(floor_path(key_file, "client"))
     from cueing.errors import ConfigError
     from cueing.presets import load_config
     from flightsim.fly.scenario import load_scenario
@@ -116,7 +117,8 @@ def fly_cmd(
     if not sc.tanker.refuel and sc.duration_s > (endurance := flight.endurance_s()):
         raise FlightsimError(f"duration_s: {sc.duration_s:g} s is beyond the receiver's fuel (it lasts at most "
                              f"{endurance:.0f} s, at its trimmed fuel flow); set [tanker] refuel = true or fly shorter")
-    platform_link = {"timeout_s": platform_timeout_s, "wait_s": platform_wait_s, "key": platform_key}
+    platform_link = {"timeout_s": platform_timeout_s, "wait_s": platform_wait_s, "key": platform_key,
+                     "floor": platform_floor}
     links, hooks = _links(flight, mavlink, mavlink_rate_hz, platform, platform_link, realtime)
     try:
         rec, written = _fly(flight, paths, realtime, quiet or as_json, (KeyboardInterrupt, Stopped), **hooks)
@@ -190,7 +192,8 @@ def _links(flight, mavlink, rate_hz, platform, platform_link, realtime) -> tuple
             if wait_s is None:
                 wait_s = min(0.05, flight.dt_s / 2) if realtime else 0.1
             base = NetworkedPlant(platform, flight.configs[0], flight.dt_s, wait_s=wait_s,
-                                  feedback_timeout_s=platform_link["timeout_s"], key=platform_link["key"])
+                                  feedback_timeout_s=platform_link["timeout_s"], key=platform_link["key"],
+                                  floor=platform_link["floor"])
             base.connect(flight.P)
             links["platform"] = base
             hooks["plant_step"] = base.closed_loop_chunk

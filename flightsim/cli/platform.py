@@ -47,7 +47,7 @@ def platform_cmd(
     from flightsim.mavlink import require_pymavlink
 
     require_pymavlink("flightsim platform")
-    from flightsim.mavlink.link import is_loopback, new_key as write_key, read_key, url_parts
+    from flightsim.mavlink.link import FloorFile, floor_path, is_loopback, new_key as write_key, read_key, url_parts
     from flightsim.mavlink.platform import check_url
 
     if new_key is not None:
@@ -57,6 +57,7 @@ def platform_cmd(
         return
     check_url(listen, ("udpin",), "--listen")
     key = read_key(key_file) if key_file is not None else None
+    floor = FloorFile(floor_path(key_file, "base")) if key_file is not None else None
     host = url_parts(listen)[1]
     exposed = key is None and not is_loopback(host)
     if exposed and not insecure:
@@ -78,7 +79,7 @@ def platform_cmd(
     if exposed:     # said on every start, --quiet or not
         print(f"flightsim platform: warning: --insecure: listening on {host}, not loopback, with no key: any "
               f"program that reaches the port can open a session and move the cab", file=sys.stderr, flush=True)
-    server = PlatformServer(listen, cfg, say, key=key)
+    server = PlatformServer(listen, cfg, say, key=key, floor=floor)
     say(f"motion base ({cfg.plant.model}, configuration {cfg.name}) listening on {listen}, "
         f"{'signed' if key is not None else 'unsigned'}; {_how_to_stop()}")
 

@@ -24,7 +24,8 @@ Security (:mod:`flightsim.mavlink.link`): with a key both sides sign every
 message (MAVLink 2 signing) and refuse unsigned, wrongly signed and replayed
 ones; the base belongs to one owner, the client that opened its session, and
 refuses everyone else and every command not targeted at it. Each refusal is
-counted by kind.
+counted by kind. With a ``FloorFile`` (beside the key) timestamps never go back
+across restarts: a packet captured before either side restarted is refused.
 
 Sample n of the base is its sensors at t_n = n / FRAME_HZ. The client sends
 the set-point of frame k after reading sample k; the base holds it over
@@ -72,7 +73,7 @@ from cueing.plant import (N_OUT, OUT_ACCEL_MEAS_V, OUT_AZ_CAB_FPS2, OUT_PHI_MEAS
                           S_THETA_DOT_DPS, build_plant, plant_output, plant_step)
 from flightsim.errors import FlightsimError
 from flightsim.mavlink import G0_MPS2, M_PER_FT
-from flightsim.mavlink.link import REFUSAL_KINDS, Link
+from flightsim.mavlink.link import FLOOR_LEAD_S, FLOOR_LEAD_TICKS, REFUSAL_KINDS, START_SKEW_S, FloorFile, Link
 
 FPS2_PER_MPS2 = 1.0 / M_PER_FT
 SYSTEM_ID = 1
@@ -144,7 +145,9 @@ class PlatformServer:
 
     ``cfg`` a ``CueingConfig`` (its plant, its command scaling ``limits``, its
     sensor, its ``safety`` fade limits); the plant is (re)built at the frame
-    rate a client sets. ``key`` (32 bytes) signs the link. ``trace`` keeps
+    rate a client sets. ``key`` (32 bytes) signs the link, ``floor`` (a
+    ``FloorFile``) keeps its timestamps from going back across restarts: written at
+    start, renewed while a session is live, exact at its end and on close. ``trace`` keeps
     the cab's every sample, a step's or a reset's, with its command
     (``theta, phi, psi meas deg, accel V, cab a_z ft/s^2, pitch, roll, yaw cmd
     deg``) in :attr:`trace`, for tests and benches.
@@ -163,11 +166,23 @@ class PlatformServer:
     """
 
     def __init__(self, url: str, cfg, log=None, key: bytes | None = None, link_timeout_s: float = LINK_TIMEOUT_S,
-                 trace: bool = False):
+                 trace: bool = False, floor: FloorFile | None = None):
         self.url = url
         self.cfg = cfg
         self.log = log or (lambda text: None)
-        self.link = Link(url, SYSTEM_ID, BASE_COMPONENT, key, BASE_LINK_ID)
+        self.link = Link(url, SYSTEM_ID, BASE_COMPONENT, key, BASE_LINK_ID, floor)
+        try:
+            self.link.save_floor()
+        except FlightsimError:
+            self.link.sock.close()
+            raise
+        if self.link.floor_file is not None:
+            if floor.value is None:
+                self.log(f"no floor file {floor.path} yet (a new key): made; packets signed before this start "
+                         f"(less {START_SKEW_S:g} s) are refused")
+            elif self.link.floor_ahead_s > FLOOR_LEAD_S:
+                self.log(f"the floor file {floor.path} is {self.link.floor_ahead_s:.0f} s ahead of this clock: "
+                         f"clients whose clocks are behind it are refused until they pass it (is the clock right?)")
         self.link.accept_from = lambda addr: self.owner is None or addr == self.owner[2]
         self.refused = self.link.refused
         self.link_timeout_s = link_timeout_s
@@ -331,6 +346,7 @@ class PlatformServer:
             self.log(f"at rest at neutral; the base is free ({value})")
             self.owner = self.session = None
             self.link.peer = None
+            self.link.end_floor()
 
     # -- messages
     def handle(self, m, addr) -> None:
@@ -425,6 +441,8 @@ class PlatformServer:
                 break
             for m in got:
                 self.handle(m, addr)
+        if self.owner is not None:
+            link.keep_floor()
         now = time.monotonic()
         if (self.owner is not None and self.pending is None and self.last_message_s is not None
                 and now - self.last_message_s > self.link_timeout_s):
@@ -441,6 +459,7 @@ class PlatformServer:
                 link.mav.heartbeat_send(mavlink.MAV_TYPE_GIMBAL, mavlink.MAV_AUTOPILOT_INVALID, 0, 0,
                                         mavlink.MAV_STATE_ACTIVE)
                 self._next_hb = now + 1.0 / HEARTBEAT_HZ
+                self._say_floor_error()
             self.poll()
             due = min(self._next_hb, self._next_fade_s if self.fading else math.inf, now + 0.05)
             link.wait(due - time.monotonic())
@@ -448,8 +467,15 @@ class PlatformServer:
     def refused_text(self) -> str:
         return refused_text(self.refused)
 
+    def _say_floor_error(self) -> None:
+        ff = self.link.floor_file
+        if ff is not None and ff.error:
+            self.log(ff.error)
+            ff.error = None
+
     def close(self) -> None:
         self.link.close()
+        self._say_floor_error()
 
 
 def refused_text(refused: dict) -> str:
@@ -506,7 +532,8 @@ class NetworkedPlant:
     """
 
     def __init__(self, url: str, cfg, dt_s: float, wait_s: float = 0.1, feedback_timeout_s: float = 0.5,
-                 heartbeat_timeout_s: float = 3.0, connect_timeout_s: float = 10.0, key: bytes | None = None):
+                 heartbeat_timeout_s: float = 3.0, connect_timeout_s: float = 10.0, key: bytes | None = None,
+                 floor: FloorFile | None = None):
         for name, v in (("wait_s", wait_s), ("feedback_timeout_s", feedback_timeout_s),
                         ("heartbeat_timeout_s", heartbeat_timeout_s), ("connect_timeout_s", connect_timeout_s)):
             if not (math.isfinite(v) and v >= 0.0):
@@ -515,7 +542,7 @@ class NetworkedPlant:
         self.rate_hz = 1.0 / dt_s
         self.wait_s, self.fb_timeout, self.hb_timeout = wait_s, feedback_timeout_s, heartbeat_timeout_s
         self.connect_timeout_s = connect_timeout_s
-        self.key = key
+        self.key, self.floor = key, floor
         self.sensor = cfg.plant.sensor
         self.report = LinkReport(signed=key is not None)
         self.link = None
@@ -550,7 +577,13 @@ class NetworkedPlant:
             reset_batch(P[:1], scratch, self._u)
             step_batch(P[:1], scratch, self._u, self._out)
         plant_step(self._mpp, self._mps.copy(), 0.0, 0.0, 0.0, 0, np.zeros(N_OUT))   # the model's kernel
-        self.link = link = Link(self.url, SYSTEM_ID, CLIENT_COMPONENT, self.key, CLIENT_LINK_ID)
+        self.link = link = Link(self.url, SYSTEM_ID, CLIENT_COMPONENT, self.key, CLIENT_LINK_ID, self.floor)
+        try:
+            link.save_floor(FLOOR_LEAD_TICKS)    # reserved before the first message goes out
+        except FlightsimError:
+            link.sock.close()
+            self.link = None
+            raise
         self.report.refused = link.refused
         mav = link.mav
         self._nonce = nonce = float(random.randrange(1, 1 << 24))
@@ -591,6 +624,7 @@ class NetworkedPlant:
                         got_session = True
                 elif got_session:
                     self._take(m, time.monotonic())
+        link.keep_floor()                    # the base's timestamps, taken on, may be ahead of this clock
         self._last_fb = self._last_hb = time.monotonic()
 
     def _from_base(self, m) -> bool:
@@ -725,6 +759,8 @@ class NetworkedPlant:
             link.mav.heartbeat_send(mavlink.MAV_TYPE_ONBOARD_CONTROLLER, mavlink.MAV_AUTOPILOT_INVALID, 0, 0,
                                     mavlink.MAV_STATE_ACTIVE)
             self._next_hb = now + 1.0 / HEARTBEAT_HZ
+            link.keep_floor()
+            self._floor_event(t_s)
 
     def _watch_fault(self, fault: float, t_s: float) -> None:
         """A latched fault gets its own entry: when, why (the link's state), for how many frames."""
@@ -758,10 +794,18 @@ class NetworkedPlant:
         m[M_FRAMES_PITCH_CLAMPED] += 1.0 if th <= P[0, P_PITCH_MIN_DEG] or th >= P[0, P_PITCH_MAX_DEG] else 0.0
         m[M_FRAMES_FAULT] += o[O_FAULT]
 
+    def _floor_event(self, t_s: float) -> None:
+        ff = self.link.floor_file
+        if ff is not None and ff.error:
+            self.report.events.append((t_s, ff.error))
+            ff.error = None
+
     def close(self) -> None:
-        """End the session (the base fades and is free for a new owner) and close the link."""
+        """End the session (the base fades and is free for a new owner) and close the link (its floor
+        written exact)."""
         if self.link is not None:
             self.link.mav.param_set_send(SYSTEM_ID, BASE_COMPONENT, b"SESSION", SESSION_END, 9)
             self.report.messages_sent = self.link.mav.total_packets_sent
             self.link.close()
+            self._floor_event(self.report.frames * self.dt_s)
             self.link = None

@@ -47,7 +47,8 @@ def fly_cmd(
         metavar="S", help="Longest a frame waits for the networked base's sample before riding through on the "
                           "plant model's prediction. [default: 0.1; under --realtime half a frame]")] = None,
     key_file: Annotated[Optional[str], typer.Option(
-        metavar="PATH", help="Sign the --platform link with this key (the base's; mode 0600).")] = None,
+        metavar="PATH", help="Sign the --platform link with this key (the base's; mode 0600); its "
+                             "signing floor is kept beside it in PATH.client-floor.")] = None,
 ) -> None:
     """Fly the thesis's tanker-formation task (Section 5.3.2) with the cueing core and motion base in the loop."""
     if mavlink is not None or platform is not None:

@@ -26,7 +26,8 @@ def platform_cmd(
                                         "(loopback unless told otherwise).")] = DEFAULT_LISTEN,
     key_file: Annotated[Optional[str], typer.Option(
         metavar="PATH", help="Sign the link with this key (mode 0600; 'flightsim platform --new-key' makes one): "
-                             "unsigned, wrongly signed and replayed messages are refused.")] = None,
+                             "unsigned, wrongly signed and replayed messages are refused; its signing floor is kept beside it "
+                             "in PATH.base-floor (packets signed before a restart stay refused).")] = None,
     new_key: Annotated[Optional[str], typer.Option(
         metavar="PATH", help="Write a new 32-byte key to PATH (mode 0600) and exit.")] = None,
     insecure: Annotated[bool, typer.Option(

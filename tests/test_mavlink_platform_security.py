@@ -431,3 +431,42 @@ def test_a_corrupt_or_shared_floor_file_is_a_one_line_error_and_one_ahead_is_sai
     srv.close()
     assert any("3600 s ahead of this clock" in s for s in said), said
     assert int(floor.read_text()) > signing_clock() + 3590 * SIGNING_TICKS_PER_S and private(floor)
+
+
+def test_a_restarted_flight_refuses_what_was_signed_before_its_floor_and_signs_above_it(tmp_path, key_file):
+    """The client's side of the rule, on a Link alone: a base packet signed at or below the flight's floor
+    (one of an earlier flight, replayed to a new one) is refused as replayed, one above it is taken."""
+    from pymavlink.dialects.v20 import common as mavlink
+
+    from flightsim.mavlink.link import Link
+    from flightsim.mavlink.platform import BASE_LINK_ID, CLIENT_COMPONENT, CLIENT_LINK_ID
+
+    key = read_key(str(key_file))
+    path = tmp_path / "k.client-floor"
+    floor = signing_clock() + 2 * SIGNING_TICKS_PER_S           # the last flight took on a base 2 s ahead
+    path.write_text(f"{floor}\n")
+    path.chmod(0o600)
+    base = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    base.bind(("127.0.0.1", 0))
+    link = Link(f"udpout:127.0.0.1:{base.getsockname()[1]}", SYSTEM_ID, CLIENT_COMPONENT, key, CLIENT_LINK_ID,
+                FloorFile(str(path)))
+    try:
+        signer = mavlink.MAVLink(None, srcSystem=SYSTEM_ID, srcComponent=BASE_COMPONENT)
+        signer.signing.secret_key, signer.signing.link_id, signer.signing.sign_outgoing = key, BASE_LINK_ID, True
+        for stamp in (floor - 500, floor, floor + 1):
+            signer.signing.timestamp = stamp
+            base.sendto(mavlink.MAVLink_heartbeat_message(0, 0, 0, 0, 0, 3).pack(signer), link.sock.getsockname())
+        taken = []
+        end = time.monotonic() + 5
+        while len(taken) < 1 and time.monotonic() < end:
+            got, _ = link.recv()
+            if got is None:
+                link.wait(0.05)
+            else:
+                taken += got
+        assert len(taken) == 1 and link.refused["replayed"] == 2
+        link.mav.heartbeat_send(0, 0, 0, 0, 0)
+        assert stamp_of(base.recv(65536)) > floor                    # above its floor: never a timestamp used before
+    finally:
+        link.close()
+    assert int(path.read_text()) > floor + 1 and private(path)

@@ -47,7 +47,8 @@ def fly_cmd(
         metavar="S", help="Longest a frame waits for the networked base's sample before riding through on the "
                           "plant model's prediction. [default: 0.1; under --realtime half a frame]")] = None,
     key_file: Annotated[Optional[str], typer.Option(
-        metavar="PATH", help="Sign the --platform link with this key (the base's; mode 0600).")] = None,
+        metavar="PATH", help="Sign the --platform link with this key (the base's; mode 0600); its "
+                             "signing floor is kept beside it in PATH.client-floor.")] = None,
 ) -> None:
     """Fly the thesis's tanker-formation task (Section 5.3.2) with the cueing core and motion base in the loop."""
     if mavlink is not None or platform is not None:
@@ -66,11 +67,12 @@ def fly_cmd(
         raise FlightsimError("--key-file: signs the --platform link; give --platform too")
     if platform_wait_s is not None and not 0 <= platform_wait_s <= 10:
         raise FlightsimError(f"--platform-wait-s: must be from 0 to 10 s, got {platform_wait_s:g}")
-    platform_key = None
+    platform_key = platform_floor = None
     if key_file is not None:
-        from flightsim.mavlink.link import read_key
+        from flightsim.mavlink.link import FloorFile, floor_path, read_key
 
         platform_key = read_key(key_file)
+        platform_floor = FloorFile(floor_path(key_file, "client"))
     from cueing.errors import ConfigError
     from cueing.presets import load_config
     from flightsim.fly.scenario import load_scenario
@@ -116,7 +118,8 @@ def fly_cmd(
     if not sc.tanker.refuel and sc.duration_s > (endurance := flight.endurance_s()):
         raise FlightsimError(f"duration_s: {sc.duration_s:g} s is beyond the receiver's fuel (it lasts at most "
                              f"{endurance:.0f} s, at its trimmed fuel flow); set [tanker] refuel = true or fly shorter")
-    platform_link = {"timeout_s": platform_timeout_s, "wait_s": platform_wait_s, "key": platform_key}
+    platform_link = {"timeout_s": platform_timeout_s, "wait_s": platform_wait_s, "key": platform_key,
+                     "floor": platform_floor}
     links, hooks = _links(flight, mavlink, mavlink_rate_hz, platform, platform_link, realtime)
     try:
         rec, written = _fly(flight, paths, realtime, quiet or as_json, (KeyboardInterrupt, Stopped), **hooks)
@@ -190,7 +193,8 @@ def _links(flight, mavlink, rate_hz, platform, platform_link, realtime) -> tuple
             if wait_s is None:
                 wait_s = min(0.05, flight.dt_s / 2) if realtime else 0.1
             base = NetworkedPlant(platform, flight.configs[0], flight.dt_s, wait_s=wait_s,
-                                  feedback_timeout_s=platform_link["timeout_s"], key=platform_link["key"])
+                                  feedback_timeout_s=platform_link["timeout_s"], key=platform_link["key"],
+                                  floor=platform_link["floor"])
             base.connect(flight.P)
             links["platform"] = base
             hooks["plant_step"] = base.closed_loop_chunk

@@ -1,5 +1,6 @@
 """The arithmetic of one flight frame, as a numba kernel: formation geometry,
-divergence checks, the scripted pilot, the frame's recorded row.
+divergence checks, the scripted pilot, the frame's recorded row (each value into its named slot of
+``flightsim.fly.rows``, the table the recording's topic fields come from).
 
 The frame loop (``flightsim.fly.loop``) packs the JSBSim values of both
 aircraft into ``x`` (layout ``X_NAMES``; one ``struct.pack_into`` of the
@@ -35,6 +36,12 @@ import numpy as np
 from cueing.constants import RAD2DEG
 from cueing.core import KERNEL
 from flightsim.aero.fdm import KTS_TO_FPS
+from flightsim.fly._rows import (AC_ALPHA_DEG, AC_ALT_FT, AC_BETA_DEG, AC_FUEL_LBS, AC_HDOT_FPS, AC_KCAS, AC_KTAS,
+                                 AC_LAT_DEG, AC_LON_DEG, AC_MACH, AC_NZ_G, AC_PHI_DEG, AC_PSI_DEG, AC_Q_DPS, AC_R_DPS,
+                                 AC_THETA_DEG, FE_DX_FT, FE_DY_FT, FE_DZ_FT, FE_IN_FORMATION, FE_VX_FPS, FE_VY_FPS,
+                                 FE_VZ_FPS, PC_PHI_CMD_DEG, PC_PITCH_STICK, PC_ROLL_STICK, PC_THETA_CMD_DEG,
+                                 PC_THROTTLE, PC_VX_CMD_FPS, TK_ALT_FT, TK_HDOT_FPS, TK_KTAS, TK_LAT_DEG, TK_LON_DEG,
+                                 TK_PHI_DEG, TK_PSI_DEG, TK_THETA_DEG)
 from flightsim.fly.guidance import PHI_CMD, THETA_CMD, VX_CMD, pilot_step
 
 ALPHA_MAX_DEG, ALPHA_MIN_DEG, BANK_MAX_DEG, KTAS_MIN = 25.0, -10.0, 90.0, 100.0
@@ -104,7 +111,8 @@ def _mat(w, lay, i):
 @nb.njit(**KERNEL)
 def frame_step(x, geo, g, opp, ops, buf, noise, fs, k, u, rows, j):
     """Frame ``k``: checks, pilot, the cueing inputs ``u[j]`` (5) and the recorded ``rows[j]``
-    (``flightsim.fly.loop.ROW_SLICES``); returns the status (``FLYING`` = 0 to go on)."""
+    (its slots ``flightsim.fly._rows``, from the table ``flightsim.fly.rows``); returns the status
+    (``FLYING`` = 0 to go on)."""
     rn = (x[LAT] - geo[LAT0]) * geo[R_M]
     re = (x[LON] - geo[LON0]) * geo[R_N_COS]
     rd = geo[H0] - x[H]
@@ -141,14 +149,21 @@ def frame_step(x, geo, g, opp, ops, buf, noise, fs, k, u, rows, j):
         sp, sr, thr = pilot_step(g, opp, ops, buf, noise, dx, dy, dz, vx, vy, x[T_HDOT], vt, alpha, th_deg, ph_deg)
     fs[STICK_P], fs[STICK_R], fs[THR] = sp, sr, thr
     u[j, 0], u[j, 1], u[j, 2], u[j, 3], u[j, 4] = x[AX], x[AY], x[AZ], x[P] * RAD2DEG, x[QBAR]
-    vals = (x[LAT] * RAD2DEG, x[LON] * RAD2DEG, x[H], ph_deg, th_deg, x[PSI] * RAD2DEG, alpha, x[BETA],
-            vt / KTS_TO_FPS, x[VC], x[MACH], -x[NZ], x[HDOT], x[Q] * RAD2DEG, x[R] * RAD2DEG, x[FUEL],
-            x[T_LAT] * RAD2DEG, x[T_LON] * RAD2DEG, x[T_H], x[T_PHI] * RAD2DEG, x[T_THETA] * RAD2DEG, x[T_PSI] * RAD2DEG,
-            x[T_VT] / KTS_TO_FPS, x[T_HDOT],
-            dx, dy, dz, vx, vy, x[T_HDOT] - x[HDOT], inside,
-            sp, sr, thr, g[THETA_CMD], g[PHI_CMD], g[VX_CMD])
-    for i in range(len(vals)):
-        rows[j, i] = vals[i]
+    # the recorded row, each value into its slot (flightsim.fly.rows)
+    rows[j, AC_LAT_DEG], rows[j, AC_LON_DEG], rows[j, AC_ALT_FT] = x[LAT] * RAD2DEG, x[LON] * RAD2DEG, x[H]
+    rows[j, AC_PHI_DEG], rows[j, AC_THETA_DEG], rows[j, AC_PSI_DEG] = ph_deg, th_deg, x[PSI] * RAD2DEG
+    rows[j, AC_ALPHA_DEG], rows[j, AC_BETA_DEG] = alpha, x[BETA]
+    rows[j, AC_KTAS], rows[j, AC_KCAS], rows[j, AC_MACH] = vt / KTS_TO_FPS, x[VC], x[MACH]
+    rows[j, AC_NZ_G], rows[j, AC_HDOT_FPS] = -x[NZ], x[HDOT]
+    rows[j, AC_Q_DPS], rows[j, AC_R_DPS], rows[j, AC_FUEL_LBS] = x[Q] * RAD2DEG, x[R] * RAD2DEG, x[FUEL]
+    rows[j, TK_LAT_DEG], rows[j, TK_LON_DEG], rows[j, TK_ALT_FT] = x[T_LAT] * RAD2DEG, x[T_LON] * RAD2DEG, x[T_H]
+    rows[j, TK_PHI_DEG], rows[j, TK_THETA_DEG] = x[T_PHI] * RAD2DEG, x[T_THETA] * RAD2DEG
+    rows[j, TK_PSI_DEG], rows[j, TK_KTAS], rows[j, TK_HDOT_FPS] = x[T_PSI] * RAD2DEG, x[T_VT] / KTS_TO_FPS, x[T_HDOT]
+    rows[j, FE_DX_FT], rows[j, FE_DY_FT], rows[j, FE_DZ_FT] = dx, dy, dz
+    rows[j, FE_VX_FPS], rows[j, FE_VY_FPS], rows[j, FE_VZ_FPS] = vx, vy, x[T_HDOT] - x[HDOT]
+    rows[j, FE_IN_FORMATION] = inside
+    rows[j, PC_PITCH_STICK], rows[j, PC_ROLL_STICK], rows[j, PC_THROTTLE] = sp, sr, thr
+    rows[j, PC_THETA_CMD_DEG], rows[j, PC_PHI_CMD_DEG], rows[j, PC_VX_CMD_FPS] = g[THETA_CMD], g[PHI_CMD], g[VX_CMD]
     return FLYING
 
 

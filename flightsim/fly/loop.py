@@ -50,8 +50,10 @@ from flightsim.fly.frame import (CAPTURE, DEPARTED, DT, ERR, FUEL_RESERVE_LBS, G
                                  LON0, LOST, LOST_FORMATION, N_FS, N_GEO, N_X, NO_FUEL, NO_RENDEZVOUS, NOT_FINITE, OFF_X,
                                  OFF_Y, OFF_Z, PHI, R_M, R_N_COS, RENDEZVOUS_MAX, SETTLE, STICK_P, STICK_R, THR,
                                  THR_TRIM, W_FS, W_X, X_NAMES, frame, work_buffer)
+from flightsim.fly._rows import FE_DX_FT, FE_DY_FT, FE_DZ_FT, FE_IN_FORMATION, N_ROW, PC_PITCH_STICK
 from flightsim.fly.geometry import LocalFrame
 from flightsim.fly.guidance import FormationPilot
+from flightsim.fly.rows import ROW_SLICES, TOPIC_FIELDS
 from flightsim.fly.scenario import Scenario, frames
 from flightsim.fly.tanker import Tanker, TankerStopped, ahead
 from flightsim.fidelity.metrics import LimitCounter, Limits
@@ -60,11 +62,11 @@ from maneuvers.generators import Override, parse_signal
 
 TURB_TYPE = {"none": 0, "milspec": 3, "tustin": 4}
 PILOT_STATION = INPUT_COLUMNS[1:]
-AIRCRAFT_STATE = ("lat_deg", "lon_deg", "alt_ft", "phi_deg", "theta_deg", "psi_deg", "alpha_deg", "beta_deg",
-                  "ktas", "kcas", "mach", "nz_g", "hdot_fps", "q_dps", "r_dps", "fuel_lbs")
-TANKER_STATE = ("lat_deg", "lon_deg", "alt_ft", "phi_deg", "theta_deg", "psi_deg", "ktas", "hdot_fps")
-FORMATION_ERROR = ("dx_ft", "dy_ft", "dz_ft", "vx_fps", "vy_fps", "vz_fps", "in_formation")
-PILOT_CONTROLS = ("pitch_stick", "roll_stick", "throttle", "theta_cmd_deg", "phi_cmd_deg", "vx_cmd_fps")
+# the row's topics, declared in flightsim.fly.rows
+AIRCRAFT_STATE = TOPIC_FIELDS["/aircraft/state"]
+TANKER_STATE = TOPIC_FIELDS["/tanker/state"]
+FORMATION_ERROR = TOPIC_FIELDS["/formation/error"]
+PILOT_CONTROLS = TOPIC_FIELDS["/pilot/controls"]
 # the cueing outputs split the way the recording's topics are (the commands come first)
 COMMAND = COMMANDS
 INTERNAL = INTERNALS
@@ -89,20 +91,8 @@ each); small so that the last block, written after the flight ends, is quickly w
 KEEP_FRAMES = 2 ** 15
 """Frames the FlightRecord keeps for plots (9 min at 60 Hz); longer flights keep every 2nd, 4th, ... frame."""
 
-# the per-frame row the loop writes (the pilot station goes beside it, into the cueing inputs)
-_TOPIC_FIELDS = {"/aircraft/state": AIRCRAFT_STATE, "/tanker/state": TANKER_STATE,
-                 "/formation/error": FORMATION_ERROR, "/pilot/controls": PILOT_CONTROLS}
-ROW_SLICES: dict[str, slice] = {}
-_at = 0
-for _topic, _fields in _TOPIC_FIELDS.items():
-    ROW_SLICES[_topic] = slice(_at, _at + len(_fields))
-    _at += len(_fields)
-N_ROW = _at
 TOPICS = ("/aircraft/pilot_station", "/aircraft/state", "/tanker/state", "/formation/error", "/pilot/controls",
           "/cueing/command", "/cueing/internal", "/plant/feedback", "/plant/truth")
-_FE = ROW_SLICES["/formation/error"].start
-_INSIDE = _FE + FORMATION_ERROR.index("in_formation")
-_PC = ROW_SLICES["/pilot/controls"].start + PILOT_CONTROLS.index("pitch_stick")
 _AZ, _QBAR = PILOT_STATION.index("az_fps2"), PILOT_STATION.index("qbar_psf")
 _HELD = OUTPUT_NAMES.index("input_held")
 
@@ -150,7 +140,7 @@ def _topic(name, t_s, station, rows, cue, plant) -> dict[str, np.ndarray]:
     if name == "/aircraft/pilot_station":
         fields, arr = PILOT_STATION, station
     elif name in ROW_SLICES:
-        fields, arr = _TOPIC_FIELDS[name], rows[:, ROW_SLICES[name]]
+        fields, arr = TOPIC_FIELDS[name], rows[:, ROW_SLICES[name]]
     else:
         fields, arr = {"/cueing/command": (COMMAND, cue[:, :len(COMMAND)]),
                        "/cueing/internal": (INTERNAL, cue[:, len(COMMAND):]),
@@ -208,7 +198,7 @@ class FlightRecord:
         self.held_frames += np.count_nonzero(b.cueing[:, :, _HELD] > 0.5, axis=1)
         self.limit_frames += self._at_limit(b.cueing, b.plant)
         if self.capture_s is None:
-            inside = np.flatnonzero(b.rows[:, _INSIDE] > 0.5)
+            inside = np.flatnonzero(b.rows[:, FE_IN_FORMATION] > 0.5)
             if inside.size:
                 self.capture_s = float(b.t_s[inside[0]])
         az = b.station[:, _AZ]
@@ -225,10 +215,10 @@ class FlightRecord:
             i0, i1 = k - b.k0, k1 - b.k0
             r = self._tail[k % W:k % W + i1 - i0]
             r[:, 0] = b.t_s[i0:i1]
-            r[:, 1:4] = b.rows[i0:i1, _FE:_FE + 3]
-            r[:, 4] = b.rows[i0:i1, _INSIDE]
+            r[:, 1], r[:, 2], r[:, 3] = b.rows[i0:i1, FE_DX_FT], b.rows[i0:i1, FE_DY_FT], b.rows[i0:i1, FE_DZ_FT]
+            r[:, 4] = b.rows[i0:i1, FE_IN_FORMATION]
             r[:, 5] = az[i0:i1]
-            r[:, 6] = b.rows[i0:i1, _PC]
+            r[:, 6] = b.rows[i0:i1, PC_PITCH_STICK]
             r[:, 7] = b.station[i0:i1, _QBAR]
             k = k1
         # the kept frames: every stride-th, halved when full

@@ -20,7 +20,7 @@ tanker state the flight used, at the tanker's own rate (``rates.tanker_hz``,
 Messages are stamped ``log_time = start + t_s``, the start the scenario's
 ``start_utc`` or, under ``--realtime``, the wall clock as the flight starts
 (:func:`start_ns`); every field's unit and meaning is in its schema
-(:data:`TOPIC_DOCS`, ``maneuvers.io.COLUMN_DOCS``).
+(``flightsim.fly.rows``, ``maneuvers.io.COLUMN_DOCS``).
 """
 
 from __future__ import annotations
@@ -53,71 +53,17 @@ from flightsim import interrupts
 from flightsim.configio import to_toml
 from flightsim.errors import FlightsimError
 from flightsim.fly import processes
-from flightsim.fly.loop import (COMMAND, INTERNAL, N_ROW, PILOT_STATION, PLANT_FEEDBACK, PLANT_TRUTH, ROW_SLICES,
-                                _TOPIC_FIELDS, Block)
+from flightsim.fly.loop import COMMAND, INTERNAL, N_ROW, PILOT_STATION, PLANT_FEEDBACK, PLANT_TRUTH, Block
+from flightsim.fly.rows import ROW_SLICES, TOPIC_DOCS, TOPIC_FIELDS
 from flightsim.fly.scenario import Scenario, scenario_mapping
 from maneuvers.atomic import temp_path
-from maneuvers.io import FrameWriter, describe
+from maneuvers.io import FrameWriter
 
-EXTRA_TOPICS = ("/aircraft/state", "/tanker/state", "/formation/error", "/pilot/controls")
+EXTRA_TOPICS = tuple(TOPIC_FIELDS)  # the row's topics (flightsim.fly.rows), in its order
 OWN_RATE_TOPICS = ("/tanker/state",)
 """Extra topics with a message per state of their own (at the tanker's rate), not per frame."""
 PARTIAL_SUFFIX = ".partial.mcap"
 """An interrupted flight's recording: ``fc1.mcap`` is kept as ``fc1.partial.mcap`` (:func:`partial_path`)."""
-
-_FROM = "of the receiver from its formation point (the tanker's position plus the formation offset)"
-_POSE = {  # the fields of an aircraft's position and attitude, in both aircraft's states
-    "lat_deg": describe("deg", "geodetic latitude"),
-    "lon_deg": describe("deg", "longitude, east positive"),
-    "alt_ft": describe("ft", "altitude above sea level"),
-    "phi_deg": describe("deg", "bank angle, right wing down positive"),
-    "theta_deg": describe("deg", "pitch attitude, nose up positive"),
-    "psi_deg": describe("deg", "true heading"),
-}
-TOPIC_DOCS = {   # topic: (description, {field: description}) of the flight's extra topics
-    "/aircraft/state": ("The receiver aircraft's JSBSim state; one message per frame.", {
-        "t_s": describe("s", "the frame's own time, 0 at the first frame"),
-        **_POSE,
-        "alpha_deg": describe("deg", "angle of attack"),
-        "beta_deg": describe("deg", "sideslip angle"),
-        "ktas": describe("kt", "true airspeed"),
-        "kcas": describe("kt", "calibrated airspeed"),
-        "mach": describe("1", "Mach number"),
-        "nz_g": describe("g", "normal load factor at the pilot station, up positive: level flight 1"),
-        "hdot_fps": describe("ft/s", "climb rate"),
-        "q_dps": describe("deg/s", "body pitch rate, nose up positive"),
-        "r_dps": describe("deg/s", "body yaw rate, nose right positive"),
-        "fuel_lbs": describe("lb", "fuel on board"),
-    }),
-    "/tanker/state": ("The tanker's JSBSim state: one message per tanker state the flight used, at the tanker's "
-                      "own rate (rates.tanker_hz), t_s the state's own time.", {
-        "t_s": describe("s", "the tanker state's own time, 0 at the first frame"),
-        **_POSE,
-        "ktas": describe("kt", "true airspeed"),
-        "hdot_fps": describe("ft/s", "climb rate"),
-    }),
-    "/formation/error": ("The receiver's position and velocity relative to its formation point behind the tanker "
-                         "(the tanker carried forward to the frame's time); one message per frame.", {
-        "t_s": describe("s", "the frame's own time, 0 at the first frame"),
-        "dx_ft": describe("ft", f"distance north {_FROM}"),
-        "dy_ft": describe("ft", f"distance east {_FROM}"),
-        "dz_ft": describe("ft", f"distance down {_FROM}"),
-        "vx_fps": describe("ft/s", "receiver minus tanker velocity, north"),
-        "vy_fps": describe("ft/s", "receiver minus tanker velocity, east"),
-        "vz_fps": describe("ft/s", "receiver minus tanker velocity, down (tanker climb rate minus the receiver's)"),
-        "in_formation": describe("1", "1 while every error is within formation.capture_ft, else 0"),
-    }),
-    "/pilot/controls": ("The scripted pilot's controls and its guidance commands; one message per frame.", {
-        "t_s": describe("s", "the frame's own time, 0 at the first frame"),
-        "pitch_stick": describe("1", "pitch stick, -1..1 (JSBSim fcs/elevator-cmd-norm), pull (nose up) negative"),
-        "roll_stick": describe("1", "roll stick, -1..1 (JSBSim fcs/aileron-cmd-norm), right positive"),
-        "throttle": describe("1", "throttle, 0..1 (JSBSim fcs/throttle-cmd-norm)"),
-        "theta_cmd_deg": describe("deg", "the pilot's commanded pitch attitude (guidance), nose up positive"),
-        "phi_cmd_deg": describe("deg", "the pilot's commanded bank angle (guidance), right wing down positive"),
-        "vx_cmd_fps": describe("ft/s", "the pilot's commanded velocity relative to the tanker, north (along its track, "
-                                        "toward the formation point)"),
-    }),
-}
 
 
 def start_ns(sc: Scenario, realtime: bool) -> int:
@@ -204,8 +150,8 @@ class Recorder:
         try:
             for cfg, p in zip(configs, paths):
                 writers.append(FrameWriter(p, COLUMNS, _metadata(sc, cfg, start, realtime),
-                                           {t: _TOPIC_FIELDS[t] for t in every}, compiled=True,
-                                           own_rate_topics={t: _TOPIC_FIELDS[t] for t in OWN_RATE_TOPICS},
+                                           {t: TOPIC_FIELDS[t] for t in every}, compiled=True,
+                                           own_rate_topics={t: TOPIC_FIELDS[t] for t in OWN_RATE_TOPICS},
                                            docs=TOPIC_DOCS, start_ns=start))
                 writers[-1].flush()
         except Exception as exc:

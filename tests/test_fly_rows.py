@@ -4,7 +4,9 @@ checked against an independent computation of a few fields from others."""
 
 from __future__ import annotations
 
+import inspect
 import json
+import re
 
 import numpy as np
 import pytest
@@ -12,6 +14,7 @@ from mcap.reader import make_reader
 
 import flightsim.fly._rows as slots
 from cueing.presets import load_config
+from flightsim.fly.frame import frame_step
 from flightsim.fly.loop import Flight
 from flightsim.fly.record import EXTRA_TOPICS, fly_recorded
 from flightsim.fly.rows import ROW_SLICES, ROW_TOPICS, TOPIC_DOCS, TOPIC_FIELDS, render, slot_name
@@ -30,6 +33,13 @@ def test_the_generated_slots_are_the_tables():
             col += 1
     assert slots.N_ROW == col
     assert EXTRA_TOPICS == tuple(t.name for t in ROW_TOPICS)
+
+
+def test_the_kernel_writes_every_slot_once_and_nothing_else():
+    # a slot left out would record the block buffer's stale value under its field's name
+    written = re.findall(r"rows\[j, (\w+)\]", inspect.getsource(frame_step.py_func))
+    want = [slot_name(t, f) for t in ROW_TOPICS for f, _, _ in t.fields]
+    assert sorted(written) == sorted(want)
 
 
 @pytest.fixture(scope="module")

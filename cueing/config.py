@@ -12,14 +12,13 @@ line, and the listing's own start-up values (``options.startup = "listing"``).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import ClassVar, Literal
 
 from cueing.errors import ConfigError
 from cueing.plant.config import PlantConfig
 from cueing.tables import TiltMode
-from cueing.typedconfig import check_nonnegative, check_positive, check_range
+from cueing.typedconfig import NONNEGATIVE, NONZERO, POSITIVE, Rule, setting, validate, within
 
 from cueing.constants import (ACCEL_JUMP_MAX_FPS2, ACCEL_MAX_FPS2, ACCEL_V_JUMP_MAX_V, ACCEL_V_MAX,
                               FEEDBACK_ANGLE_JUMP_MAX_DEG, FEEDBACK_ANGLE_MAX_DEG, QBAR_JUMP_MAX_PSF,
@@ -29,11 +28,7 @@ from cueing.constants import G_FPS2, R2D  # noqa: F401  (re-exported)
 Algorithm = Literal["CW", "AF1", "AF2"]
 
 
-def _check_washout(obj, order_name: str = "washout_order") -> None:
-    if getattr(obj, order_name) not in (1, 2, 3):
-        raise ConfigError(f"{obj.SECTION}.{order_name}", f"must be 1, 2 or 3, got {getattr(obj, order_name)!r}")
-    check_positive(obj, "washout_zeta")
-    check_nonnegative(obj, "washout_wb_rad_s")
+WASHOUT_ORDER = within(1, 3, "1: the thesis's first-order high-pass; 2, 3: Reid & Nahon style")
 
 
 @dataclass(frozen=True)
@@ -42,21 +37,19 @@ class HeaveConfig:
 
     SECTION: ClassVar[str] = "heave"
     algorithm: Algorithm = "AF1"  # CW: PIMOT 0; AF1: PIMOT 1, OLHP 0; AF2: PIMOT 1, OLHP 1
-    sc2: float = 0.1  # AZSCALE: CW scaling, AF loop-gain scaling
-    tau_il_s: float = 0.3  # HIRATEZ: in-loop (CW: the) high-pass time constant
-    tau_ol_s: float = 4.0  # HIRATEZOL: out-of-loop high-pass (AF2)
-    kp: float = 1.5  # KP
-    ki_per_s: float = 0.0  # KI
-    sc1: float = 50.0  # ACC_SCALE: aircraft a_z to accelerometer scale
-    accel_lp_rad_s: float = 3.0  # LPBF: accelerometer and reference low-pass break
-    washout_order: int = 1  # 1 = thesis first-order high-pass; 2, 3 = Reid & Nahon style
-    washout_zeta: float = 1.0  # damping of the second-order factor (orders 2, 3)
-    washout_wb_rad_s: float = 0.0  # extra first-order break (order 3); 0 = 1/tau_il_s
+    sc2: float = setting(0.1, NONNEGATIVE)  # AZSCALE: CW scaling, AF loop-gain scaling
+    tau_il_s: float = setting(0.3, POSITIVE)  # HIRATEZ: in-loop (CW: the) high-pass time constant
+    tau_ol_s: float = setting(4.0, POSITIVE)  # HIRATEZOL: out-of-loop high-pass (AF2)
+    kp: float = setting(1.5, NONNEGATIVE)  # KP
+    ki_per_s: float = setting(0.0, NONNEGATIVE)  # KI
+    sc1: float = setting(50.0, POSITIVE)  # ACC_SCALE: aircraft a_z to accelerometer scale
+    accel_lp_rad_s: float = setting(3.0, POSITIVE)  # LPBF: accelerometer and reference low-pass break
+    washout_order: int = setting(1, WASHOUT_ORDER)  # 1 = thesis first-order high-pass; 2, 3 = Reid & Nahon style
+    washout_zeta: float = setting(1.0, POSITIVE)  # damping of the second-order factor (orders 2, 3)
+    washout_wb_rad_s: float = setting(0.0, NONNEGATIVE)  # extra first-order break (order 3); 0 = 1/tau_il_s
 
     def __post_init__(self):
-        check_positive(self, "tau_il_s", "tau_ol_s", "sc1", "accel_lp_rad_s")
-        check_nonnegative(self, "sc2", "kp", "ki_per_s")
-        _check_washout(self)
+        validate(self)
 
     @property
     def feedback(self) -> bool:
@@ -69,10 +62,10 @@ class SurgeConfig:
 
     SECTION: ClassVar[str] = "surge"
     scale: float = 0.4  # AXSCALE
-    tau_lp_s: float = 5.0  # LOWRATEX
+    tau_lp_s: float = setting(5.0, POSITIVE)  # LOWRATEX
 
     def __post_init__(self):
-        check_positive(self, "tau_lp_s")
+        validate(self)
 
 
 @dataclass(frozen=True)
@@ -81,15 +74,14 @@ class SwayConfig:
 
     SECTION: ClassVar[str] = "sway"
     scale: float = 0.1  # AYSCALE
-    tau_lp_s: float = 5.0  # LOWRATEY
-    tau_hp_s: float = 1.0  # HIRATEY
-    washout_order: int = 1
-    washout_zeta: float = 1.0
-    washout_wb_rad_s: float = 0.0  # 0 = 1/tau_hp_s
+    tau_lp_s: float = setting(5.0, POSITIVE)  # LOWRATEY
+    tau_hp_s: float = setting(1.0, POSITIVE)  # HIRATEY
+    washout_order: int = setting(1, WASHOUT_ORDER)
+    washout_zeta: float = setting(1.0, POSITIVE)
+    washout_wb_rad_s: float = setting(0.0, NONNEGATIVE)  # 0 = 1/tau_hp_s
 
     def __post_init__(self):
-        check_positive(self, "tau_lp_s", "tau_hp_s")
-        _check_washout(self)
+        validate(self)
 
 
 @dataclass(frozen=True)
@@ -98,10 +90,10 @@ class RollConfig:
 
     SECTION: ClassVar[str] = "roll"
     scale: float = 0.15  # PBSCALE
-    tau_hp_s: float = 1.0  # HIRATEPB
+    tau_hp_s: float = setting(1.0, POSITIVE)  # HIRATEPB
 
     def __post_init__(self):
-        check_positive(self, "tau_hp_s")
+        validate(self)
 
 
 @dataclass(frozen=True)
@@ -111,12 +103,12 @@ class TiltConfig:
 
     SECTION: ClassVar[str] = "tilt"
     enabled: bool = False  # add THETMOT/PHIMOT to PITCHPOS/ROLLPOS
-    pitch_rate_limit_dps: float = 3.0  # TLTLIM_TH
-    roll_rate_limit_dps: float = 3.0  # TLTLIM_PH
+    pitch_rate_limit_dps: float = setting(3.0, POSITIVE)  # TLTLIM_TH
+    roll_rate_limit_dps: float = setting(3.0, POSITIVE)  # TLTLIM_PH
     mode: TiltMode = "output"  # TLTLIMMODE, coded by cueing.tables.TILT_MODE
 
     def __post_init__(self):
-        check_positive(self, "pitch_rate_limit_dps", "roll_rate_limit_dps")
+        validate(self)
 
 
 @dataclass(frozen=True)
@@ -131,16 +123,16 @@ class ScheduleConfig:
 
     SECTION: ClassVar[str] = "schedule"
     enabled: bool = True  # ADAPT
-    qbar_lo_psf: float = 134.0
+    qbar_lo_psf: float = setting(134.0, NONNEGATIVE)
     qbar_hi_psf: float = 411.0
-    kp_lo: float = 2.5  # KP_LO
-    kp_hi: float = 0.6  # KP_HI
-    sc2_lo: float = 0.3  # AZSC_200
-    sc2_hi: float = 0.1  # AZSC_500
+    kp_lo: float = setting(2.5, NONNEGATIVE)  # KP_LO
+    kp_hi: float = setting(0.6, NONNEGATIVE)  # KP_HI
+    sc2_lo: float = setting(0.3, NONNEGATIVE)  # AZSC_200
+    sc2_hi: float = setting(0.1, NONNEGATIVE)  # AZSC_500
     listing_constants: bool = True
 
     def __post_init__(self):
-        check_nonnegative(self, "qbar_lo_psf", "kp_lo", "kp_hi", "sc2_lo", "sc2_hi")
+        validate(self)
         if not self.qbar_hi_psf > self.qbar_lo_psf:
             raise ConfigError("schedule.qbar_hi_psf", f"must exceed qbar_lo_psf ({self.qbar_lo_psf}), got {self.qbar_hi_psf}")
 
@@ -150,17 +142,14 @@ class AccelConfig:
     """Cockpit accelerometer as the core reads it (start-up bias, cos-pitch correction)."""
 
     SECTION: ClassVar[str] = "accel"
-    g_per_v: float = 2.0  # the code's 1/(0.5 V/g)
-    bias_first_frame: int = 50  # first bias sample at J = 50
-    bias_stride_frames: int = 5
-    bias_samples: int = 8  # J = 50, 55, ..., 85
+    g_per_v: float = setting(2.0, POSITIVE)  # the code's 1/(0.5 V/g)
+    bias_first_frame: int = setting(50, within(0, 100000))  # first bias sample at J = 50
+    bias_stride_frames: int = setting(5, within(1, 10000))
+    bias_samples: int = setting(8, within(1, 8, "the listing keeps 8 samples"))  # J = 50, 55, ..., 85
     cos_correction: bool = True  # TEST
 
     def __post_init__(self):
-        check_positive(self, "g_per_v")
-        check_range(self, "bias_first_frame", 0, 100000)
-        check_range(self, "bias_stride_frames", 1, 10000)
-        check_range(self, "bias_samples", 1, 8)
+        validate(self)
 
 
 @dataclass(frozen=True)
@@ -177,31 +166,24 @@ class LimitsConfig:
     """
 
     SECTION: ClassVar[str] = "limits"
-    xmp_ft: float = 12.0  # XMP: gimbal to pilot station
-    qdot_limit_dps2: float = 9999.0  # QDOTLIM
-    rdot_limit_dps2: float = 9999.0  # RDOTLIM
-    pitch_min_deg: float = -25.0
-    pitch_max_deg: float = 40.0
-    roll_max_deg: float = 20.0
-    yaw_max_deg: float = 10.0
-    pitch_v_per_deg: float = -0.04
-    roll_v_per_deg: float = -0.015
-    yaw_v_per_deg: float = 0.03
-    volt_limit_v: float = 0.999
-    tau_floor_s: float = 0.01  # floor on LOWRATE*/HIRATE* (not HIRATEZOL)
+    xmp_ft: float = setting(12.0, POSITIVE)  # XMP: gimbal to pilot station
+    qdot_limit_dps2: float = setting(9999.0, POSITIVE)  # QDOTLIM
+    rdot_limit_dps2: float = setting(9999.0, POSITIVE)  # RDOTLIM
+    pitch_min_deg: float = setting(-25.0, Rule(hi=0.0, hi_open=True, note="the clamps bracket neutral"))
+    pitch_max_deg: float = setting(40.0, Rule(lo=0.0, lo_open=True, note="the clamps bracket neutral"))
+    roll_max_deg: float = setting(20.0, POSITIVE)
+    yaw_max_deg: float = setting(10.0, POSITIVE)
+    pitch_v_per_deg: float = setting(-0.04, NONZERO)
+    roll_v_per_deg: float = setting(-0.015, NONZERO)
+    yaw_v_per_deg: float = setting(0.03, NONZERO)
+    volt_limit_v: float = setting(0.999, POSITIVE)
+    tau_floor_s: float = setting(0.01, NONNEGATIVE)  # floor on LOWRATE*/HIRATE* (not HIRATEZOL)
     envelope: Literal["travel", "listing"] = "travel"
-    travel_margin_deg: float = 1.0
-    brake_accel_dps2: float = 20.0
+    travel_margin_deg: float = setting(1.0, NONNEGATIVE)
+    brake_accel_dps2: float = setting(20.0, POSITIVE)
 
     def __post_init__(self):
-        check_positive(self, "xmp_ft", "qdot_limit_dps2", "rdot_limit_dps2", "roll_max_deg", "yaw_max_deg",
-                       "volt_limit_v", "brake_accel_dps2")
-        check_nonnegative(self, "tau_floor_s", "travel_margin_deg")
-        if not self.pitch_min_deg < 0.0 < self.pitch_max_deg:
-            raise ConfigError("limits.pitch_min_deg", "pitch clamps must bracket 0 (min < 0 < max)")
-        for n in ("pitch_v_per_deg", "roll_v_per_deg", "yaw_v_per_deg"):
-            if getattr(self, n) == 0.0:
-                raise ConfigError(f"limits.{n}", "must be nonzero")
+        validate(self)
 
 
 SOFTLIMIT_MAX_POINTS = 8
@@ -232,6 +214,7 @@ class SoftLimitConfig:
     yaw: tuple[tuple[float, float], ...] = ()  # RDOTCUE_FTP
 
     def __post_init__(self):
+        validate(self)
         for n in ("pitch_up", "pitch_down", "roll", "yaw"):
             _check_table(self.SECTION, n, getattr(self, n))
 
@@ -246,30 +229,23 @@ class SafetyConfig:
     limits (reset to resume). Defaults: ``cueing.constants``."""
 
     SECTION: ClassVar[str] = "safety"
-    hold_timeout_s: float = 0.25
-    fade_rate_dps: float = 5.0
-    fade_accel_dps2: float = 10.0
-    accel_max_fps2: float = ACCEL_MAX_FPS2  # |ax|, |ay|, |az|
-    roll_rate_max_dps: float = ROLL_RATE_MAX_DPS  # |p|
+    hold_timeout_s: float = setting(0.25, NONNEGATIVE)
+    fade_rate_dps: float = setting(5.0, POSITIVE)
+    fade_accel_dps2: float = setting(10.0, POSITIVE)
+    accel_max_fps2: float = setting(ACCEL_MAX_FPS2, POSITIVE)  # |ax|, |ay|, |az|
+    roll_rate_max_dps: float = setting(ROLL_RATE_MAX_DPS, POSITIVE)  # |p|
     qbar_min_psf: float = QBAR_MIN_PSF
-    qbar_max_psf: float = QBAR_MAX_PSF
-    angle_max_deg: float = FEEDBACK_ANGLE_MAX_DEG  # |measured theta, phi, psi|
-    accel_v_max: float = ACCEL_V_MAX  # |accelerometer volts|
-    accel_jump_fps2: float = ACCEL_JUMP_MAX_FPS2  # per frame, each axis
-    roll_rate_jump_dps: float = ROLL_RATE_JUMP_MAX_DPS  # per frame
-    qbar_jump_psf: float = QBAR_JUMP_MAX_PSF  # per frame
-    angle_jump_deg: float = FEEDBACK_ANGLE_JUMP_MAX_DEG  # per frame, each measured angle
-    accel_v_jump_v: float = ACCEL_V_JUMP_MAX_V  # per frame
+    qbar_max_psf: float = setting(QBAR_MAX_PSF, POSITIVE)
+    angle_max_deg: float = setting(FEEDBACK_ANGLE_MAX_DEG, POSITIVE)  # |measured theta, phi, psi|
+    accel_v_max: float = setting(ACCEL_V_MAX, POSITIVE)  # |accelerometer volts|
+    accel_jump_fps2: float = setting(ACCEL_JUMP_MAX_FPS2, POSITIVE)  # per frame, each axis
+    roll_rate_jump_dps: float = setting(ROLL_RATE_JUMP_MAX_DPS, POSITIVE)  # per frame
+    qbar_jump_psf: float = setting(QBAR_JUMP_MAX_PSF, POSITIVE)  # per frame
+    angle_jump_deg: float = setting(FEEDBACK_ANGLE_JUMP_MAX_DEG, POSITIVE)  # per frame, each measured angle
+    accel_v_jump_v: float = setting(ACCEL_V_JUMP_MAX_V, POSITIVE)  # per frame
 
     def __post_init__(self):
-        check_nonnegative(self, "hold_timeout_s")
-        check_positive(self, "fade_rate_dps", "fade_accel_dps2")
-        bounds = ("accel_max_fps2", "roll_rate_max_dps", "qbar_max_psf", "angle_max_deg", "accel_v_max",
-                  "accel_jump_fps2", "roll_rate_jump_dps", "qbar_jump_psf", "angle_jump_deg", "accel_v_jump_v")
-        check_positive(self, *bounds)
-        for name in bounds + ("qbar_min_psf",):
-            if not math.isfinite(getattr(self, name)):
-                raise ConfigError(f"safety.{name}", f"must be finite (a bound), got {getattr(self, name)!r}")
+        validate(self)  # every bound finite: a float setting is, unless its rule admits inf
         if not self.qbar_min_psf < self.qbar_max_psf:
             raise ConfigError("safety.qbar_min_psf",
                               f"must be below qbar_max_psf = {self.qbar_max_psf!r}, got {self.qbar_min_psf!r}")
@@ -299,13 +275,12 @@ class OptionsConfig:
     startup: Literal["settled", "listing"] = "settled"  # see cueing-frame-spec "Deviations"
     anti_windup: bool = False  # position integrators behind the clamps, error integral when KI > 0
     reference: Literal["engage", "listing"] = "engage"
-    reference_tau_s: float = 60.0
-    neutral_return_rad_s: float = 0.15
-    neutral_return_zeta: float = 0.7
+    reference_tau_s: float = setting(60.0, Rule(lo=0.0, lo_open=True, infinite=True, note="inf: the engage value held"))
+    neutral_return_rad_s: float = setting(0.15, NONNEGATIVE)
+    neutral_return_zeta: float = setting(0.7, POSITIVE)
 
     def __post_init__(self):
-        check_positive(self, "reference_tau_s", "neutral_return_zeta")
-        check_nonnegative(self, "neutral_return_rad_s")
+        validate(self)
 
 
 @dataclass(frozen=True)
@@ -313,6 +288,7 @@ class CueingConfig:
     """One complete run configuration: the cueing algorithm on all three axes
     and the motion-base plant it drives (``plant``, see ``cueing.plant``)."""
 
+    SECTION: ClassVar[str] = ""
     name: str = "final"
     description: str = ""
     heave: HeaveConfig = field(default_factory=HeaveConfig)
@@ -327,6 +303,9 @@ class CueingConfig:
     safety: SafetyConfig = field(default_factory=SafetyConfig)
     options: OptionsConfig = field(default_factory=OptionsConfig)
     plant: PlantConfig = field(default_factory=PlantConfig)
+
+    def __post_init__(self):
+        validate(self)
 
     def command_limits(self) -> tuple[float, float, float, float]:
         """The core's command envelope (pitch min, pitch max, roll +-max, yaw +-max; deg):

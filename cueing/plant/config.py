@@ -1,7 +1,8 @@
 """Validated configuration of the motion-base plant and its sensors.
 
 Every default is documented in ``docs/plant.md`` with its origin (thesis
-number or stated assumption). Errors name the dotted field
+number or stated assumption). Each field declares its allowed values, checked by
+``cueing.typedconfig.validate`` as the core's are; errors name the dotted field
 (``plant.pitch_zeta``, ``plant.sensor.noise_v_rms``).
 """
 
@@ -9,8 +10,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import ClassVar, Literal
 
 from cueing.errors import ConfigError
+from cueing.typedconfig import NONNEGATIVE, NONZERO, POSITIVE, Rule, setting, validate, within
 
 from cueing.tables import LTI_MAX_ORDER, PLANT_MODEL
 
@@ -25,39 +28,10 @@ SEED_LIMIT = 2**53
 # Widest A/D converter accepted (a 32-bit step over +-10 V is 5 nV, far below any sensor noise).
 ADC_MAX_BITS = 32
 
-
-def _number(path: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(path, f"expected a number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ConfigError(path, f"must be finite, got {value!r}")
-    return value
-
-
-def _positive(path: str, value) -> float:
-    value = _number(path, value)
-    if value <= 0.0:
-        raise ConfigError(path, f"must be > 0, got {value!r}")
-    return value
-
-
-def _non_negative(path: str, value) -> float:
-    value = _number(path, value)
-    if value < 0.0:
-        raise ConfigError(path, f"must be >= 0, got {value!r}")
-    return value
-
-
-def _nonzero(path: str, value) -> float:
-    value = _number(path, value)
-    if value == 0.0:
-        raise ConfigError(path, "must not be 0")
-    return value
-
-
-def _set(obj, name: str, value) -> None:
-    object.__setattr__(obj, name, value)
+PlantModel = Literal[PLANT_MODELS]
+# travel: neutral inside it, and within +-90 deg (the beam kinematics' range)
+TRAVEL_MAX = Rule(lo=0.0, hi=90.0, lo_open=True, hi_open=True, note="neutral inside the travel, within +-90 deg")
+TRAVEL_MIN = Rule(lo=-90.0, hi=0.0, lo_open=True, hi_open=True, note="neutral inside the travel, within +-90 deg")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -73,34 +47,19 @@ class SensorConfig:
     read by a 24-bit converter (docs/plant.md, "Accelerometer and converter").
     """
 
-    sensitivity_v_per_g: float = 0.1
+    SECTION: ClassVar[str] = "plant.sensor"
+    sensitivity_v_per_g: float = setting(0.1, POSITIVE)
     offset_v: float = 0.0
     bias_v: float = 0.0
-    noise_v_rms: float = 5.0e-7
-    drift_v_per_sqrt_s: float = 0.0
+    noise_v_rms: float = setting(5.0e-7, NONNEGATIVE)
+    drift_v_per_sqrt_s: float = setting(0.0, NONNEGATIVE)
     height_ft: float = 1.0
-    adc_bits: int = 24
-    adc_range_v: float = 10.0
-    seed: int = 0
+    adc_bits: int = setting(24, within(0, ADC_MAX_BITS, "0: no converter"))
+    adc_range_v: float = setting(10.0, POSITIVE)
+    seed: int = setting(0, Rule(lo=0, hi=SEED_LIMIT, hi_open=True, note="2**53: stored exactly as a float64"))
 
     def __post_init__(self):
-        p = "plant.sensor."
-        _set(self, "sensitivity_v_per_g", _positive(p + "sensitivity_v_per_g", self.sensitivity_v_per_g))
-        for name in ("offset_v", "bias_v", "height_ft"):
-            _set(self, name, _number(p + name, getattr(self, name)))
-        for name in ("noise_v_rms", "drift_v_per_sqrt_s"):
-            _set(self, name, _non_negative(p + name, getattr(self, name)))
-        _set(self, "adc_range_v", _positive(p + "adc_range_v", self.adc_range_v))
-        bits = self.adc_bits
-        if isinstance(bits, bool) or not isinstance(bits, int):
-            raise ConfigError(p + "adc_bits", f"expected an integer, got {bits!r}")
-        if not 0 <= bits <= ADC_MAX_BITS:
-            raise ConfigError(p + "adc_bits", f"must be in [0, {ADC_MAX_BITS}] (0: no converter), got {bits!r}")
-        seed = self.seed
-        if isinstance(seed, bool) or not isinstance(seed, int):
-            raise ConfigError(p + "seed", f"expected an integer, got {seed!r}")
-        if not 0 <= seed < SEED_LIMIT:
-            raise ConfigError(p + "seed", f"must be in [0, 2**53), got {seed!r}")
+        validate(self)
 
     @property
     def adc_lsb_v(self) -> float:
@@ -122,65 +81,41 @@ class PlantConfig:
     (command volts per degree of commanded cab angle).
     """
 
-    model: str = "rigid-beam"
-    pitch_v_per_deg: float = -0.04
-    roll_v_per_deg: float = -0.015
-    yaw_v_per_deg: float = 0.03
-    pitch_wn_rad_s: float = 45.0
-    pitch_zeta: float = 0.55
-    roll_wn_rad_s: float = 18.0
-    roll_zeta: float = 0.2
-    yaw_wn_rad_s: float = 17.0
-    yaw_zeta: float = 0.15
-    pitch_max_deg: float = 20.0
-    pitch_min_deg: float = -10.0
-    roll_max_deg: float = 20.0
-    roll_min_deg: float = -20.0
-    yaw_max_deg: float = 20.0
-    yaw_min_deg: float = -20.0
-    pitch_rate_max_dps: float = 30.0
-    roll_rate_max_dps: float = 30.0
-    yaw_rate_max_dps: float = 30.0
-    arm_ft: float = 12.0
+    SECTION: ClassVar[str] = "plant"
+    model: PlantModel = "rigid-beam"
+    pitch_v_per_deg: float = setting(-0.04, NONZERO)
+    roll_v_per_deg: float = setting(-0.015, NONZERO)
+    yaw_v_per_deg: float = setting(0.03, NONZERO)
+    pitch_wn_rad_s: float = setting(45.0, POSITIVE)
+    pitch_zeta: float = setting(0.55, POSITIVE)
+    roll_wn_rad_s: float = setting(18.0, POSITIVE)
+    roll_zeta: float = setting(0.2, POSITIVE)
+    yaw_wn_rad_s: float = setting(17.0, POSITIVE)
+    yaw_zeta: float = setting(0.15, POSITIVE)
+    pitch_max_deg: float = setting(20.0, TRAVEL_MAX)
+    pitch_min_deg: float = setting(-10.0, TRAVEL_MIN)
+    roll_max_deg: float = setting(20.0, TRAVEL_MAX)
+    roll_min_deg: float = setting(-20.0, TRAVEL_MIN)
+    yaw_max_deg: float = setting(20.0, TRAVEL_MAX)
+    yaw_min_deg: float = setting(-20.0, TRAVEL_MIN)
+    pitch_rate_max_dps: float = setting(30.0, POSITIVE)
+    roll_rate_max_dps: float = setting(30.0, POSITIVE)
+    yaw_rate_max_dps: float = setting(30.0, POSITIVE)
+    arm_ft: float = setting(12.0, POSITIVE)
     pilot_height_ft: float = 0.0
-    identified_crossover_rad_s: float = 2.0 * math.pi * 0.01
+    identified_crossover_rad_s: float = setting(2.0 * math.pi * 0.01, within(
+        0.0, IDENTIFIED_BAND_RAD_S[0], "below the identified band's lower edge, 0.1 Hz; 0: eq. 3.4 alone"))
     lti_num: tuple[float, ...] = (-6500.0, 0.0)
     lti_den: tuple[float, ...] = (1.0, 99.0, 6500.0, 200500.0, 4101000.0)
     sensor: SensorConfig = dataclasses.field(default_factory=SensorConfig)
 
     def __post_init__(self):
+        validate(self)
         p = "plant."
-        if not isinstance(self.model, str) or self.model not in PLANT_MODELS:
-            choices = ", ".join(repr(m) for m in PLANT_MODELS)
-            raise ConfigError(p + "model", f"must be one of {choices}, got {self.model!r}")
-        for name in ("pitch_v_per_deg", "roll_v_per_deg", "yaw_v_per_deg"):
-            _set(self, name, _nonzero(p + name, getattr(self, name)))
-        for axis in ("pitch", "roll", "yaw"):
-            _set(self, f"{axis}_wn_rad_s", _positive(f"{p}{axis}_wn_rad_s", getattr(self, f"{axis}_wn_rad_s")))
-            _set(self, f"{axis}_zeta", _positive(f"{p}{axis}_zeta", getattr(self, f"{axis}_zeta")))
-            _set(self, f"{axis}_rate_max_dps",
-                 _positive(f"{p}{axis}_rate_max_dps", getattr(self, f"{axis}_rate_max_dps")))
-            hi = _number(f"{p}{axis}_max_deg", getattr(self, f"{axis}_max_deg"))
-            lo = _number(f"{p}{axis}_min_deg", getattr(self, f"{axis}_min_deg"))
-            if hi <= 0.0:
-                raise ConfigError(f"{p}{axis}_max_deg", f"must be > 0 (neutral inside the travel), got {hi!r}")
-            if lo >= 0.0:
-                raise ConfigError(f"{p}{axis}_min_deg", f"must be < 0 (neutral inside the travel), got {lo!r}")
-            if max(hi, -lo) >= 90.0:
-                raise ConfigError(f"{p}{axis}_max_deg" if hi >= 90.0 else f"{p}{axis}_min_deg",
-                                  "travel must stay within +-90 deg")
-            _set(self, f"{axis}_max_deg", hi)
-            _set(self, f"{axis}_min_deg", lo)
-        _set(self, "arm_ft", _positive(p + "arm_ft", self.arm_ft))
-        _set(self, "pilot_height_ft", _number(p + "pilot_height_ft", self.pilot_height_ft))
-        crossover = _non_negative(p + "identified_crossover_rad_s", self.identified_crossover_rad_s)
-        if crossover > IDENTIFIED_BAND_RAD_S[0]:
-            raise ConfigError(p + "identified_crossover_rad_s",
-                              f"must lie below the identified band's lower edge {IDENTIFIED_BAND_RAD_S[0]:.4g} rad/s "
-                              f"(0.1 Hz; 0: eq. 3.4 alone), got {crossover!r}")
-        _set(self, "identified_crossover_rad_s", crossover)
-        num = _coefficients(p + "lti_num", self.lti_num)
-        den = _coefficients(p + "lti_den", self.lti_den)
+        num, den = self.lti_num, self.lti_den
+        for name, c in (("lti_num", num), ("lti_den", den)):
+            if len(c) == 0:
+                raise ConfigError(p + name, "must not be empty")
         if den[0] == 0.0:
             raise ConfigError(p + "lti_den", "leading coefficient must not be 0")
         if len(den) < 2:
@@ -191,15 +126,4 @@ class PlantConfig:
             raise ConfigError(p + "lti_num", "transfer function must be proper (len(num) <= len(den))")
         if all(c == 0.0 for c in num):
             raise ConfigError(p + "lti_num", "must have a nonzero coefficient")
-        _set(self, "lti_num", num)
-        _set(self, "lti_den", den)
-        if not isinstance(self.sensor, SensorConfig):
-            raise ConfigError(p + "sensor", f"expected a SensorConfig, got {type(self.sensor).__name__}")
 
-
-def _coefficients(path: str, value) -> tuple[float, ...]:
-    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__"):
-        raise ConfigError(path, f"expected a list of numbers, got {value!r}")
-    if len(value) == 0:
-        raise ConfigError(path, "must not be empty")
-    return tuple(_number(f"{path}[{i}]", c) for i, c in enumerate(value))

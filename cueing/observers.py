@@ -9,7 +9,8 @@ y = cab a_z + g (ft/s^2, down positive)
     frames_fault += fault,
 
 from which ``flightsim.replay.RunSummary`` takes the correlation, gain and rms figures.
-``fidelity_sums`` runs on any stride (1: a row of sums; ``LANES``: a block lane);
+``fidelity_sums`` (the a_z pair's ``az_pair_sums`` and the command's ``command_sums``) runs on any
+stride (1: a row of sums; ``LANES``: a block lane);
 ``fidelity_block`` is the observer of a block workspace's lanes.
 """
 
@@ -26,23 +27,35 @@ from cueing.systems import Observer, register
 
 
 @nb.njit(**LANE)
-def fidelity_sums(m, mo, st, az_fps2, az_cab_fps2, theta_cmd_deg, pitch_min_deg, pitch_max_deg, fault):
-    """One frame into the sums at m[mo + M_<name> st] (equations in the module docstring)."""
+def az_pair_sums(m, mo, st, az_fps2, az_cab_fps2):
+    """The a_z pair's sums (n, sum_x ... sum_xy) of one frame at m[mo + M_<name> st]."""
     xa = az_fps2 + G_FPS2
     ya = az_cab_fps2 + G_FPS2
-    th = theta_cmd_deg
     m[mo + M_N * st] += 1.0
     m[mo + M_SUM_X * st] += xa
     m[mo + M_SUM_Y * st] += ya
     m[mo + M_SUM_XX * st] += xa * xa
     m[mo + M_SUM_YY * st] += ya * ya
     m[mo + M_SUM_XY * st] += xa * ya
+
+
+@nb.njit(**LANE)
+def command_sums(m, mo, st, theta_cmd_deg, pitch_min_deg, pitch_max_deg, fault):
+    """The command's sums (max |theta_cmd|, sum theta_cmd^2, clamped and fault frames) of one frame."""
+    th = theta_cmd_deg
     big = m[mo + M_MAX_ABS_THETA_CMD_DEG * st]
     m[mo + M_MAX_ABS_THETA_CMD_DEG * st] = abs(th) if abs(th) > big else big
     m[mo + M_SUM_THETA_CMD_SQ * st] += th * th
     clamped = (th <= pitch_min_deg) | (th >= pitch_max_deg)
     m[mo + M_FRAMES_PITCH_CLAMPED * st] += 1.0 if clamped else 0.0
     m[mo + M_FRAMES_FAULT * st] += fault
+
+
+@nb.njit(**LANE)
+def fidelity_sums(m, mo, st, az_fps2, az_cab_fps2, theta_cmd_deg, pitch_min_deg, pitch_max_deg, fault):
+    """One frame into the sums at m[mo + M_<name> st] (equations in the module docstring)."""
+    az_pair_sums(m, mo, st, az_fps2, az_cab_fps2)
+    command_sums(m, mo, st, theta_cmd_deg, pitch_min_deg, pitch_max_deg, fault)
 
 
 @nb.njit(**LANE)

@@ -64,10 +64,11 @@ from pymavlink.quaternion import QuaternionBase
 
 from cueing.batch import reset_batch, step_batch
 from cueing.constants import D2R, G_FPS2
-from cueing.layout import (M_FRAMES_FAULT, M_FRAMES_PITCH_CLAMPED, M_MAX_ABS_THETA_CMD_DEG, M_N, M_SUM_THETA_CMD_SQ,
-                           M_SUM_X, M_SUM_XX, M_SUM_XY, M_SUM_Y, M_SUM_YY, N_INPUTS, N_OUTPUTS, N_STATE, O_FAULT,
-                           O_PHI_CMD_DEG, O_PITCH_CMD_V, O_PSI_CMD_DEG, O_ROLL_CMD_V, O_THETA_CMD_DEG, O_YAW_CMD_V, P_PITCH_MAX_DEG, P_PITCH_MIN_DEG,
-                           U_ACCEL_MEAS_V, U_AZ_FPS2, U_PHI_MEAS_DEG, U_PSI_MEAS_DEG, U_THETA_MEAS_DEG)
+from cueing.layout import (N_INPUTS, N_METRICS, N_OUTPUTS, N_STATE, O_FAULT, O_PHI_CMD_DEG, O_PITCH_CMD_V,
+                           O_PSI_CMD_DEG, O_ROLL_CMD_V, O_THETA_CMD_DEG, O_YAW_CMD_V, P_PITCH_MAX_DEG, P_PITCH_MIN_DEG,
+                           U_AZ_FPS2)
+from cueing.observers import az_pair_sums, command_sums
+from cueing.tables import INPUTS, PLANT_OUTPUTS, SENSOR_WIRING
 from cueing.plant import (N_OUT, OUT_ACCEL_MEAS_V, OUT_AZ_CAB_FPS2, OUT_PHI_MEAS_DEG, OUT_PSI_MEAS_DEG,
                           OUT_THETA_MEAS_DEG, S_PHI_DEG, S_PHI_DOT_DPS, S_PSI_DEG, S_PSI_DOT_DPS, S_THETA_DEG,
                           S_THETA_DOT_DPS, build_plant, plant_output, plant_step)
@@ -92,6 +93,7 @@ REST_DEG = 0.01             # at rest at neutral: every cab angle within this ..
 REST_DPS = 0.01             # ... and every cab rate within this
 SETTLE_MAX_S = 5.0          # after the fade, wait at most this long for rest
 POLL_MAX_DATAGRAMS = 256    # datagrams the base handles between its clock's duties
+_SENSOR_ROWS = tuple((INPUTS.row[dst], PLANT_OUTPUTS.row[src]) for src, dst in SENSOR_WIRING)  # (core input, plant output)
 
 
 def ride_through_frames(rate_hz: float) -> int:
@@ -577,6 +579,8 @@ class NetworkedPlant:
             reset_batch(P[:1], scratch, self._u)
             step_batch(P[:1], scratch, self._u, self._out)
         plant_step(self._mpp, self._mps.copy(), 0.0, 0.0, 0.0, 0, np.zeros(N_OUT))   # the model's kernel
+        az_pair_sums(np.zeros(N_METRICS), 0, 1, 0.0, 0.0)                              # and the sums'
+        command_sums(np.zeros(N_METRICS), 0, 1, 0.0, -1.0, 1.0, 0.0)
         self.link = link = Link(self.url, SYSTEM_ID, CLIENT_COMPONENT, self.key, CLIENT_LINK_ID, self.floor)
         try:
             link.save_floor(FLOOR_LEAD_TICKS)    # reserved before the first message goes out
@@ -726,13 +730,9 @@ class NetworkedPlant:
             rep.frames_unhealthy += 1
         u = self._u[0]
         u[:inputs.shape[1]] = inputs[0]     # the aircraft inputs lead the layout
-        if y is None:
-            u[U_THETA_MEAS_DEG] = u[U_PHI_MEAS_DEG] = u[U_PSI_MEAS_DEG] = u[U_ACCEL_MEAS_V] = math.nan
-        else:
-            u[U_THETA_MEAS_DEG] = y[OUT_THETA_MEAS_DEG]
-            u[U_PHI_MEAS_DEG] = y[OUT_PHI_MEAS_DEG]
-            u[U_PSI_MEAS_DEG] = y[OUT_PSI_MEAS_DEG]
-            u[U_ACCEL_MEAS_V] = y[OUT_ACCEL_MEAS_V]
+        for dst, src in _SENSOR_ROWS:
+            u[dst] = math.nan if y is None else y[src]
+        if y is not None:
             self._last_y[:] = y
         u = self._u
         # the recorded plant output: the sample the core read (the last one it had when it had none)
@@ -778,21 +778,10 @@ class NetworkedPlant:
             self._fault = None
 
     def _metrics(self, m, u, o, P, fresh: bool) -> None:
-        """``closed_loop_frame``'s fidelity sums; the a_z pair only on a frame with its sample received."""
+        """The loop's fidelity sums (``cueing.observers``); the a_z pair only on a frame with its sample received."""
         if fresh:
-            xa = u[U_AZ_FPS2] + G_FPS2
-            ya = self._sample[OUT_AZ_CAB_FPS2] + G_FPS2
-            m[M_N] += 1.0
-            m[M_SUM_X] += xa
-            m[M_SUM_Y] += ya
-            m[M_SUM_XX] += xa * xa
-            m[M_SUM_YY] += ya * ya
-            m[M_SUM_XY] += xa * ya
-        th = o[O_THETA_CMD_DEG]
-        m[M_MAX_ABS_THETA_CMD_DEG] = max(m[M_MAX_ABS_THETA_CMD_DEG], abs(th))
-        m[M_SUM_THETA_CMD_SQ] += th * th
-        m[M_FRAMES_PITCH_CLAMPED] += 1.0 if th <= P[0, P_PITCH_MIN_DEG] or th >= P[0, P_PITCH_MAX_DEG] else 0.0
-        m[M_FRAMES_FAULT] += o[O_FAULT]
+            az_pair_sums(m, 0, 1, u[U_AZ_FPS2], self._sample[OUT_AZ_CAB_FPS2])
+        command_sums(m, 0, 1, o[O_THETA_CMD_DEG], P[0, P_PITCH_MIN_DEG], P[0, P_PITCH_MAX_DEG], o[O_FAULT])
 
     def _floor_event(self, t_s: float) -> None:
         ff = self.link.floor_file

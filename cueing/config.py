@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from typing import ClassVar, Literal
 
 from cueing.errors import ConfigError
+from cueing.mpc.config import MpcConfig
 from cueing.plant.config import PlantConfig
 from cueing.tables import TiltMode
 from cueing.typedconfig import NONNEGATIVE, NONZERO, POSITIVE, Rule, setting, validate, within
@@ -286,11 +287,16 @@ class OptionsConfig:
 @dataclass(frozen=True)
 class CueingConfig:
     """One complete run configuration: the cueing algorithm on all three axes
-    and the motion-base plant it drives (``plant``, see ``cueing.plant``)."""
+    and the motion-base plant it drives (``plant``, see ``cueing.plant``).
+
+    ``algorithm`` names the registered system that cues (``cueing.systems``): "thesis" (the
+    thesis core: CW, AF1 or AF2 by ``heave.algorithm``) or "mpc" (``cueing.mpc``, its settings in
+    ``mpc``); ``limits``, ``safety`` and ``plant`` hold for every algorithm."""
 
     SECTION: ClassVar[str] = ""
     name: str = "final"
     description: str = ""
+    algorithm: str = "thesis"
     heave: HeaveConfig = field(default_factory=HeaveConfig)
     surge: SurgeConfig = field(default_factory=SurgeConfig)
     sway: SwayConfig = field(default_factory=SwayConfig)
@@ -303,6 +309,7 @@ class CueingConfig:
     safety: SafetyConfig = field(default_factory=SafetyConfig)
     options: OptionsConfig = field(default_factory=OptionsConfig)
     plant: PlantConfig = field(default_factory=PlantConfig)
+    mpc: MpcConfig = field(default_factory=MpcConfig)
 
     def __post_init__(self):
         validate(self)

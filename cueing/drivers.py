@@ -68,7 +68,7 @@ def bounds_hit(w, at, lo, hi, b0, i0, n, hit):
 
 # ---------------------------------------------------------------- templates (bound per loop)
 # Bound names: ALG_LOAD, ALG_STORE, ALG_RESET, ALG_FRAME (the algorithm's kernels), U0, N_IN, O0,
-# N_OUT (its inputs' and outputs' workspace bases and counts), AIRCRAFT_AT ((history column, input
+# N_OUT, P0, N_P (its inputs', outputs' and parameters' workspace bases and counts), AIRCRAFT_AT ((history column, input
 # offset) pairs), PLANT_LOAD, PLANT_STEP, PLANT_STORE, PLANT_OUTPUT (the plant's), Y0, N_Y (its
 # outputs), SENSOR_AT ((plant output, algorithm input) offsets), COMMAND_AT (the algorithm outputs
 # the plant holds, in its input order), OBSERVE, OBSERVER_AT, M0, N_SUMS (the observer's kernel, the
@@ -248,6 +248,29 @@ def record_ser(P_rows, PP, S_rows, PS, Y, inputs, out_at, out, fb_at, fb, lim_ou
                      frames_at_bounds, b * LANES, min(LANES, n - b * LANES))
 
 
+def host_frame(w, PP, PS, Y, metrics, p_row, a_in, o_row, i0, k):
+    """Frame k of configuration i0 whose algorithm ran on the host (``cueing.host``): its parameter
+    row ``p_row``, the aircraft inputs ``a_in`` and its outputs ``o_row`` into its workspace slots
+    (lane 0), the observer takes the frame into ``metrics[i0]``, the plant (row i0 of PP/PS) holds
+    the commands over the frame and ``Y[i0]`` becomes its sample k + 1."""
+    for c in range(N_P):
+        w[P0 + c * LANES] = p_row[c]
+    for c, at in AIRCRAFT_AT:
+        w[at] = a_in[c]
+    for c in range(N_OUT):
+        w[O0 + c * LANES] = o_row[c]
+    for c in range(N_SUMS):
+        w[M0 + c * LANES] = metrics[i0, c]
+    ctx = PLANT_LOAD(w, PP, PS, i0, 1)
+    plant_outputs_load(w, Y, i0, 1)
+    OBSERVE(w, 1, OBSERVER_AT)
+    PLANT_STEP(w, 1, COMMAND_AT, k, ctx)
+    PLANT_STORE(w, PS, i0, 1)
+    plant_outputs_store(w, Y, i0, 1)
+    for c in range(N_SUMS):
+        metrics[i0, c] = w[M0 + c * LANES]
+
+
 def step_rows(P_rows, S_rows, U_rows, out, reset, w):
     """One frame (or, ``reset``, the reset) of every row, inputs ``U_rows`` (N, N_IN), lanes of
     one block at a time on workspace ``w``."""
@@ -273,8 +296,10 @@ _TEMPLATES = {
     outputs_row: {}, loop_frame: {}, plant_outputs_load: {}, plant_outputs_store: {}, closed_loop_frame: {},
     open_loop_block: {}, closed_loop_block: {}, open_loop_par: dict(parallel=True), open_loop_ser: {},
     closed_loop_par: dict(parallel=True), closed_loop_ser: {}, record_block: {},
-    record_par: dict(parallel=True, nogil=True), record_ser: dict(nogil=True), step_rows: {},
+    record_par: dict(parallel=True, nogil=True), record_ser: dict(nogil=True), step_rows: {}, host_frame: {},
 }
+KERNEL_ONLY = frozenset(t.__name__ for t in _TEMPLATES) - {"host_frame", "plant_outputs_load", "plant_outputs_store"}
+"""The templates that run an algorithm's kernels (not made for a host algorithm)."""
 
 
 def make_drivers(loop) -> types.SimpleNamespace:
@@ -284,7 +309,10 @@ def make_drivers(loop) -> types.SimpleNamespace:
     g = dict(globals())
     g.update(bindings)
     made = {}
+    host = bindings["ALG_FRAME"] is None
     for template, options in _TEMPLATES.items():
+        if host and template.__name__ in KERNEL_ONLY:
+            continue
         f = types.FunctionType(template.__code__, g, template.__name__)
         f.__qualname__ = f"{template.__name__}__{loop.key}"
         f.__doc__ = template.__doc__

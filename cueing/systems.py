@@ -9,6 +9,12 @@ name with units), where its regions sit in a block workspace, and its numba bloc
 * a **plant**: ``load(w, PP, PS, i0, n) -> ctx``, ``step(w, n, command_at, k, ctx)`` (hold the
   commands at ``command_at``, in its input order, for one frame; outputs of sample k + 1),
   ``store(w, PS, i0, n)`` and ``output(pp, ps, k, y)`` (one row's sample k, no step);
+* a **host algorithm** (``HostAlgorithm``): one configuration at a time on the host, so that it may
+  call a library per frame (the MPC's QP solver): ``make(configuration, dt_s)`` gives an instance
+  with ``params_row`` (its parameter region's values, for observers), ``reset(u)`` and
+  ``frame(u, out, future)`` (one row of its inputs in, one row of its outputs out; ``future``: the
+  aircraft inputs of the frames ahead when a replay knows them, else None); the drivers write its
+  rows into the workspace slots of its regions, so observers and plants see it as any algorithm;
 * an **observer**: ``kernel(w, n, at)`` accumulating into its sums from the offsets ``at`` of the
   signals it reads (``reads``: (system, signal) pairs, system "algorithm" for an input, output
   or parameter, "plant" for a plant output).
@@ -41,24 +47,10 @@ def offsets(region: Region, base: int):
     return kind(*[(base + row) * LANES for _, row, _ in region.fields()])
 
 
-@dataclass(frozen=True, eq=False)
-class Algorithm:
-    """A cueing algorithm: its tables, the slot base of each region, its block kernels."""
+class _Regions:
+    """Regions placed in the workspace's algorithm area at ``bases``, each looked up by kind."""
 
-    name: str
-    params: Region
-    state: Region
-    inputs: Region
-    outputs: Region
-    bases: dict  # "params", "state", "inputs", "outputs" (and any scratch) -> first slot
-    load: Callable
-    store: Callable
-    reset: Callable
-    frame: Callable
-    compile_params: Callable | None = None  # (configuration, dt_s) -> parameter row
-    scratch: dict = field(default_factory=dict)  # further regions by name (workspace only)
-
-    def __post_init__(self):
+    def _check_bases(self):
         spans = sorted((b, b + self._region(k).size, k) for k, b in self.bases.items())
         for (_, end, a), (start, _, b) in zip(spans, spans[1:]):
             if end > start:
@@ -76,6 +68,44 @@ class Algorithm:
         if name not in region.row:
             raise KeyError(f"algorithm {self.name!r} has no {kind[:-1]} {name!r}")
         return (self.bases[kind] + region.row[name]) * LANES
+
+
+@dataclass(frozen=True, eq=False)
+class Algorithm(_Regions):
+    """A cueing algorithm: its tables, the slot base of each region, its block kernels."""
+
+    name: str
+    params: Region
+    state: Region
+    inputs: Region
+    outputs: Region
+    bases: dict  # "params", "state", "inputs", "outputs" (and any scratch) -> first slot
+    load: Callable
+    store: Callable
+    reset: Callable
+    frame: Callable
+    compile_params: Callable | None = None  # (configuration, dt_s) -> parameter row
+    scratch: dict = field(default_factory=dict)  # further regions by name (workspace only)
+
+    def __post_init__(self):
+        self._check_bases()
+
+
+@dataclass(frozen=True, eq=False)
+class HostAlgorithm(_Regions):
+    """A cueing algorithm run on the host, one configuration at a time (see the module docstring):
+    its tables, where the drivers place them in the workspace, and ``make``."""
+
+    name: str
+    params: Region
+    inputs: Region
+    outputs: Region
+    bases: dict  # "params", "inputs", "outputs" -> first slot
+    make: Callable  # (configuration, dt_s) -> instance (params_row, reset(u), frame(u, out, future))
+    scratch: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        self._check_bases()
 
 
 @dataclass(frozen=True, eq=False)
@@ -110,7 +140,7 @@ class Observer:
     kernel: Callable
 
 
-ALGORITHMS: dict[str, Algorithm] = {}
+ALGORITHMS: dict[str, Algorithm | HostAlgorithm] = {}
 PLANTS: dict[str, Plant] = {}
 OBSERVERS: dict[str, Observer] = {}
 SHIPPED = ("cueing.core", "cueing.plant.kernel", "cueing.observers")  # the modules that register the shipped systems
@@ -124,9 +154,20 @@ def _lookup(table: dict, kind: str, name: str):
     return table[name]
 
 
-def algorithm(name: str) -> Algorithm:
+def algorithm(name: str) -> Algorithm | HostAlgorithm:
     """The registered algorithm ``name`` (the shipped ones register on first look-up)."""
     return _lookup(ALGORITHMS, "algorithm", name)
+
+
+def algorithm_of(cfg) -> Algorithm | HostAlgorithm:
+    """The algorithm a configuration names (``CueingConfig.algorithm``); a ConfigError if none is
+    registered under that name."""
+    try:
+        return algorithm(cfg.algorithm)
+    except KeyError as e:
+        from cueing.errors import ConfigError
+
+        raise ConfigError("algorithm", e.args[0]) from None
 
 
 def plant(name: str) -> Plant:
@@ -139,7 +180,7 @@ def observer(name: str) -> Observer:
 
 def register(system):
     """File ``system`` under its name; returns it (a registered name cannot be taken twice)."""
-    table = {Algorithm: ALGORITHMS, Plant: PLANTS, Observer: OBSERVERS}[type(system)]
+    table = {Algorithm: ALGORITHMS, HostAlgorithm: ALGORITHMS, Plant: PLANTS, Observer: OBSERVERS}[type(system)]
     if table.get(system.name, system) is not system:
         raise ValueError(f"a {type(system).__name__.lower()} {system.name!r} is registered already")
     table[system.name] = system
@@ -185,9 +226,11 @@ class ClosedLoop:
         def signal(system, kind, name):
             return p.at(name) if system == "plant" else a.at(kind, name)
 
+        kernels = (a.load, a.store, a.reset, a.frame) if isinstance(a, Algorithm) else (None,) * 4
         return dict(
-            ALG_LOAD=a.load, ALG_STORE=a.store, ALG_RESET=a.reset, ALG_FRAME=a.frame,
+            ALG_LOAD=kernels[0], ALG_STORE=kernels[1], ALG_RESET=kernels[2], ALG_FRAME=kernels[3],
             U0=a.bases["inputs"] * LANES, N_IN=a.inputs.size, O0=a.bases["outputs"] * LANES, N_OUT=a.outputs.size,
+            P0=a.bases["params"] * LANES, N_P=a.params.size,
             AIRCRAFT_AT=tuple((c, a.at("inputs", name)) for c, name in enumerate(AIRCRAFT_INPUTS)
                               if name in a.inputs.row),
             PLANT_LOAD=p.load, PLANT_STEP=p.step, PLANT_STORE=p.store, PLANT_OUTPUT=p.output,

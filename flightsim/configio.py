@@ -8,6 +8,14 @@ from cueing.config import CueingConfig
 from cueing.typedconfig import to_mapping
 
 
+THESIS = CueingConfig.algorithm  # the default algorithm, written without its key
+
+
 def to_toml(cfg: CueingConfig) -> str:
-    """The fully resolved configuration as TOML; ``load_config`` reads it back."""
-    return tomli_w.dumps(to_mapping(cfg))
+    """The fully resolved configuration as TOML; ``load_config`` reads it back. The thesis core's
+    configurations are written without ``algorithm`` and the ``mpc`` section (as before either
+    existed: their recordings and results stay byte-identical)."""
+    data = to_mapping(cfg)
+    if cfg.algorithm == THESIS:
+        del data["algorithm"], data["mpc"]
+    return tomli_w.dumps(data)

@@ -1,0 +1,46 @@
+"""Settings of the model-predictive cueing algorithm (the ``[mpc]`` section; ``algorithm = "mpc"``).
+
+Units in the names; weights are per squared unit of what they weigh. The plant model, its travel,
+rate and acceleration limits, the input bounds and the safety envelope come from the rest of the
+configuration (``plant``, ``limits``, ``safety``), as for the thesis core.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar, Literal
+
+from cueing.errors import ConfigError
+from cueing.typedconfig import NONNEGATIVE, POSITIVE, setting, validate, within
+
+Solver = Literal["daqp", "osqp", "proxsuite"]
+
+
+@dataclass(frozen=True)
+class MpcConfig:
+    """Horizon, weights, constraints' slack and solver of the MPC cueing algorithm."""
+
+    SECTION: ClassVar[str] = "mpc"
+    horizon_s: float = setting(2.0, POSITIVE)  # prediction horizon
+    steps: int = setting(20, within(1, 400))  # prediction steps over the horizon
+    moves: int = setting(8, within(1, 400))  # free command moves (move blocking), <= steps
+    preview_s: float = setting(0.0, NONNEGATIVE)  # replay only: the history's future as the reference
+    az_gain: float = setting(0.5, NONNEGATIVE)  # wanted cab / aircraft a_z deviation
+    az_weight: float = setting(1.0, NONNEGATIVE)  # on the a_z error, per (ft/s^2)^2
+    ay_gain: float = setting(0.5, NONNEGATIVE)  # wanted cab / aircraft a_y
+    ay_weight: float = setting(1.0, NONNEGATIVE)  # per (ft/s^2)^2
+    p_gain: float = setting(0.15, NONNEGATIVE)  # wanted cab / aircraft roll rate
+    p_weight: float = setting(0.01, NONNEGATIVE)  # per (deg/s)^2
+    effort_weight: float = setting(1e-3, NONNEGATIVE)  # on the command moves, per (deg/step)^2
+    neutral_weight: float = setting(1e-2, NONNEGATIVE)  # pull of the predicted angles to neutral, per deg^2
+    accel_max_dps2: float = setting(200.0, POSITIVE)  # cab angular acceleration limit, pitch and roll
+    slack_weight: float = setting(1e4, POSITIVE)  # on the squared constraint slack (a solve never fails)
+    perception: bool = False  # cost through the otolith/canal models the metrics use
+    solver: Solver = "daqp"
+    max_iter: int = setting(200, within(1, 100000))  # solver iteration bound
+    budget_ms: float = setting(5.0, POSITIVE)  # realtime: a solve longer than this is an overrun
+
+    def __post_init__(self):
+        validate(self)
+        if self.moves > self.steps:
+            raise ConfigError("mpc.moves", f"must not exceed mpc.steps = {self.steps}, got {self.moves}")

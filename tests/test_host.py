@@ -1,0 +1,79 @@
+"""A host algorithm (``cueing.systems.HostAlgorithm``: one configuration at a time, on the host)
+runs through the same loop as a kernel algorithm: the pure gain of tests/test_systems.py written
+as a host algorithm gives, over the fc1 history with the motion base, bit for bit the commands,
+sensors and fidelity sums of its kernel form, and a chunked run equals a whole one."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from cueing.constants import G_FPS2
+from cueing.host import HostGroup
+from cueing.layout import BLOCK_LEN, N_METRICS
+from cueing.plant import PlantConfig, build_plant
+from cueing.plant.layout import PLANT_OUTPUTS
+from cueing.systems import ClosedLoop, HostAlgorithm, Wiring, algorithm, drivers, plant, register
+from test_systems import BASES, GAIN_INPUTS, GAIN_OUTPUTS, GAIN_PARAMS, _fc1_inputs
+
+K = (0.0, 0.4, 1.5)
+V_PER_DEG = 0.5
+
+
+class _HostGain:
+    """theta_cmd = clamp(k (a_z + g), -10, 20), as the kernel gain; plain Python per frame."""
+
+    def __init__(self, k: float):
+        self.k = k
+        self.params_row = np.zeros(GAIN_PARAMS.size)
+        for name, v in (("k_deg_per_fps2", k), ("az_ref_fps2", -G_FPS2), ("pitch_min_deg", -10.0),
+                        ("pitch_max_deg", 20.0), ("pitch_v_per_deg", V_PER_DEG)):
+            self.params_row[GAIN_PARAMS.row[name]] = v
+        self.frames = 0
+
+    def reset(self, u):
+        self.frames = 0
+
+    def frame(self, u, out, future):
+        i, o = GAIN_INPUTS.row, GAIN_OUTPUTS.row
+        raw = self.k * (u[i["az_fps2"]] - (-G_FPS2))
+        cmd = min(max(raw, -10.0), 20.0)
+        out[o["theta_raw_deg"]], out[o["theta_cmd_deg"]], out[o["pitch_cmd_v"]] = raw, cmd, cmd * V_PER_DEG
+        out[o["roll_cmd_v"]] = out[o["yaw_cmd_v"]] = out[o["fault"]] = 0.0
+        out[o["theta_echo_deg"]] = u[i["theta_meas_deg"]]
+        self.frames += 1
+
+
+HOST_GAIN = register(HostAlgorithm("host-gain", GAIN_PARAMS, GAIN_INPUTS, GAIN_OUTPUTS,
+                                   {k: BASES[k] for k in ("params", "inputs", "outputs")},
+                                   make=lambda k, dt_s: _HostGain(k)))
+WIRING = Wiring(sensors=(("theta_meas_deg", "theta_meas_deg"),))
+
+
+def _kernel_run(inputs, base):
+    rows = np.zeros((len(K), GAIN_PARAMS.size))
+    for i, k in enumerate(K):
+        rows[i] = _HostGain(k).params_row
+    n, t = len(K), inputs.shape[0]
+    PS, Y = np.tile(base.initial_state(), (n, 1)), np.zeros((n, PLANT_OUTPUTS.size))
+    out, fb, m = np.zeros((n, t, GAIN_OUTPUTS.size)), np.zeros((n, t, PLANT_OUTPUTS.size)), np.zeros((n, N_METRICS))
+    d = drivers(ClosedLoop(algorithm("pure-gain"), plant("motion-base"), WIRING))
+    d.closed_loop_ser(rows, base.params[None, :], np.zeros((n, 1)), PS, Y, inputs, out, fb, m, 0, np.zeros(BLOCK_LEN))
+    return out, fb, m
+
+
+def test_the_host_gain_equals_its_kernel_form_bit_for_bit_and_chunks_do_not_matter():
+    inputs, dt = _fc1_inputs()
+    base = build_plant(PlantConfig(), dt)
+    out_k, fb_k, m_k = _kernel_run(inputs, base)
+    loop = ClosedLoop(HOST_GAIN, plant("motion-base"), WIRING)
+    n, t = len(K), inputs.shape[0]
+    for cut in (t, 777):  # whole, then chunks of 777 frames
+        g = HostGroup(loop, list(K), dt, np.tile(base.params, (n, 1)), base.initial_state())
+        out, fb = np.zeros((n, t, GAIN_OUTPUTS.size)), np.zeros((n, t, PLANT_OUTPUTS.size))
+        for a in range(0, t, cut):
+            g.run(inputs[a:a + cut], out[:, a:a + cut], fb[:, a:a + cut])
+        np.testing.assert_array_equal(out, out_k)
+        np.testing.assert_array_equal(fb, fb_k)
+        np.testing.assert_array_equal(g.metrics, m_k)
+        assert all(inst.frames == t for inst in g.instances)
+    assert np.ptp(fb[2, :, PLANT_OUTPUTS.row["theta_meas_deg"]]) > 5.0  # the large gain moves the cab

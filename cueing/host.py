@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from cueing.aot import workspace
-from cueing.systems import ClosedLoop, HostAlgorithm, drivers
+from cueing.systems import ClosedLoop, HostAlgorithm, algorithm_of, drivers, plant
 from cueing.tables import AIRCRAFT_INPUTS
 
 
@@ -72,3 +72,21 @@ class HostGroup:
                 if out is not None:
                     out[i, kk] = o
         self.k0 += inputs.shape[0]
+
+
+_LOOPS: dict = {}
+
+
+def host_loop(alg: HostAlgorithm) -> ClosedLoop:
+    """The closed loop of host algorithm ``alg`` with the motion base and the fidelity sums (the
+    loop every replay, sweep and flight of a host configuration runs), made once per algorithm."""
+    loop = _LOOPS.get(alg.name)
+    if loop is None:
+        loop = _LOOPS[alg.name] = ClosedLoop(alg, plant("motion-base"))
+    return loop
+
+
+def host_algorithm(cfg) -> HostAlgorithm | None:
+    """The host algorithm configuration ``cfg`` names, None for a kernel one (the thesis core)."""
+    alg = algorithm_of(cfg)
+    return alg if isinstance(alg, HostAlgorithm) else None

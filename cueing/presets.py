@@ -19,7 +19,7 @@ from cueing.config import CueingConfig
 from cueing.errors import ConfigError
 from cueing.typedconfig import assignments_to_mapping, from_mapping, merge, read_toml
 
-PRESET_FILE = "thesis.toml"
+PRESET_FILES = ("thesis.toml", "mpc.toml")  # the thesis's 22 and final; the model-predictive ones
 # the --set overrides that turn the project's default deviations off: the listing's frame exactly
 # (cueing-frame-spec "Deviations"; tests/test_core_reference.py proves it to 1e-12)
 LISTING_EXACT = ("options.reference=listing", "options.neutral_return_rad_s=0", "limits.envelope=listing")
@@ -28,8 +28,10 @@ MODIFIED_SUFFIX = "+set"  # the name of a configuration changed by --set overrid
 
 @lru_cache(maxsize=1)
 def _presets() -> dict[str, dict[str, Any]]:
-    text = resources.files("cueing").joinpath("presets", PRESET_FILE).read_text(encoding="utf-8")
-    return tomllib.loads(text)
+    out: dict[str, dict[str, Any]] = {}
+    for name in PRESET_FILES:
+        out.update(tomllib.loads(resources.files("cueing").joinpath("presets", name).read_text(encoding="utf-8")))
+    return out
 
 
 def preset_names() -> list[str]:

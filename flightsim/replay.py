@@ -23,6 +23,7 @@ import numpy as np
 
 from cueing.aot import closed_loop_state, run_closed_loop_chunk, run_open_loop_chunk
 from cueing.config import CueingConfig
+from cueing.host import HostGroup, host_algorithm, host_loop
 from cueing.constants import G_FPS2
 from cueing.layout import (METRIC_NAMES, N_INPUTS, N_METRICS, N_OUTPUTS, N_STATE, O_AZHF_FPS2, O_FAULT, O_INPUT_HELD,
                            O_THETA_CMD_DEG, OUTPUT_NAMES, U_ACCEL_MEAS_V, U_PHI_MEAS_DEG, U_PSI_MEAS_DEG, U_THETA_MEAS_DEG)
@@ -101,7 +102,10 @@ class Replay:
     valid until the next call); :meth:`summaries` gives the figures so far.
     ``plant``: None keeps each configuration's own model, a model name
     replaces it, "none" runs open loop on the history's feedback columns.
-    ``source`` names the history in errors.
+    ``source`` names the history in errors. Configurations of a host algorithm
+    (``algorithm = "mpc"``: ``cueing.host``) run closed loop beside the core's
+    lockstep batch; a preview (``mpc.preview_s``) sees ``future`` ahead, which
+    :func:`replay` sets to the whole history (else the current chunk).
     """
 
     def __init__(self, configs: list[CueingConfig], dt_s: float, names, plant: str | None = None,
@@ -133,16 +137,30 @@ class Replay:
         self.cab_source = ("cab a_z" if not self.open_loop else
                            "logged cab a_z (the logged run's, not this configuration's)" if self.logged_cab
                            else "commanded a_zHF (open loop: no cab)")
-        self.groups = []  # (rows, PP, S, PS, Y) per plant layout
+        self.groups = []  # (rows, PP, S, PS, Y) per plant layout of the thesis core's configurations
+        self.host_groups = []  # (rows, cueing.host.HostGroup) per host algorithm (cueing.systems.HostAlgorithm)
+        hosts = [host_algorithm(c) for c in self.configs]
+        if self.open_loop and any(hosts):
+            name = next(c.name for c, h in zip(self.configs, hosts) if h)
+            raise FlightsimError(f"configuration {name!r}: algorithm {next(filter(None, hosts)).name!r} runs closed "
+                                 "loop only (its plant is its prediction model): choose a plant model, not 'none'")
         if not self.open_loop:
             by_model: dict[str, list[int]] = {}
-            for i, c in enumerate(self.configs):
-                by_model.setdefault(c.plant.model, []).append(i)
+            by_host: dict[str, list[int]] = {}
+            for i, (c, h) in enumerate(zip(self.configs, hosts)):
+                (by_host.setdefault(h.name, []) if h else by_model.setdefault(c.plant.model, [])).append(i)
             for idx in by_model.values():
                 plants = [build_plant(self.configs[i].plant, dt_s) for i in idx]
                 PP = np.stack([p.params for p in plants])
                 S, PS, Y = closed_loop_state(len(idx), plants[0].initial_state())
                 self.groups.append((np.array(idx), PP, S, PS, Y))
+            for idx in by_host.values():
+                plants = [build_plant(self.configs[i].plant, dt_s) for i in idx]
+                group = HostGroup(host_loop(hosts[idx[0]]), [self.configs[i] for i in idx], dt_s,
+                                  np.stack([p.params for p in plants]), plants[0].initial_state())
+                self.host_groups.append((np.array(idx), group))
+        self.future = None  # aircraft inputs known ahead (from frame future_k0) for a host algorithm's preview
+        self.future_k0 = 0
         fb_cols = FEEDBACK_COLUMNS if self.open_loop else FEEDBACK_OUT
         produced = INPUT_COLUMNS + OUTPUT_NAMES + fb_cols
         extras = tuple(c for c in names if c not in produced)
@@ -176,6 +194,12 @@ class Replay:
                 m = self.metrics[idx]
                 run_closed_loop_chunk(self.P[idx], PP, S, PS, Y, u, o, f, m, self.k0)
                 out[idx], fb[idx], self.metrics[idx] = o, f, m
+            for idx, group in self.host_groups:
+                o = np.zeros((len(idx), t, N_OUTPUTS))
+                f = np.zeros((len(idx), t, len(FEEDBACK_OUT)))
+                future, f_k0 = (u, self.k0) if self.future is None else (self.future, self.future_k0)
+                group.run(u, o, f, future, f_k0)
+                out[idx], fb[idx], self.metrics[idx] = o, f, group.metrics
         self.k0 += t
         self.held += out[:, :, O_INPUT_HELD].sum(axis=1).astype(np.int64)
         self.at_limit += self._at_limit(out, fb if fb is not None else np.broadcast_to(logged_fb, (n,) + logged_fb.shape))
@@ -220,6 +244,7 @@ def replay(history: FrameTable, configs: list[CueingConfig], plant: str | None =
     """
     stream = HistoryStream.from_table(history, chunk_frames or history.n_frames)
     run = Replay(configs, stream.dt_s, history.names, plant, seed, source, history.metadata)
+    run.future = _inputs_matrix(history, False)  # the whole history: a preview sees past chunk ends
     parts = [run.run(chunk) for chunk in stream.chunks()]
     tables = []
     for i, meta in enumerate(run.metadata):

@@ -13,7 +13,7 @@ from cueing.layout import BLOCK_LEN, N_METRICS
 from cueing.plant import PlantConfig, build_plant
 from cueing.plant.layout import PLANT_OUTPUTS
 from cueing.systems import ClosedLoop, HostAlgorithm, Wiring, algorithm, drivers, plant, register
-from test_systems import BASES, GAIN_INPUTS, GAIN_OUTPUTS, GAIN_PARAMS, _fc1_inputs
+from test_systems import BASES, FC1, GAIN_INPUTS, GAIN_OUTPUTS, GAIN_PARAMS, _fc1_inputs
 
 K = (0.0, 0.4, 1.5)
 V_PER_DEG = 0.5
@@ -77,3 +77,73 @@ def test_the_host_gain_equals_its_kernel_form_bit_for_bit_and_chunks_do_not_matt
         np.testing.assert_array_equal(g.metrics, m_k)
         assert all(inst.frames == t for inst in g.instances)
     assert np.ptp(fb[2, :, PLANT_OUTPUTS.row["theta_meas_deg"]]) > 5.0  # the large gain moves the cab
+
+
+# ---- the thesis core as a host algorithm: the plumbing of replay, sweep and flight, bit for bit -------
+from cueing.batch import reset_batch, step_batch  # noqa: E402
+from cueing.core import THESIS  # noqa: E402
+from cueing.layout import N_OUTPUTS, N_STATE  # noqa: E402
+from cueing.params import compile_params  # noqa: E402
+
+
+class _ThesisOnHost:
+    """The thesis core one configuration and one frame at a time (``step_batch`` of one row)."""
+
+    def __init__(self, cfg, dt_s):
+        self.params_row = compile_params(cfg, dt_s)
+        self._P, self._S = self.params_row[None, :], np.zeros((1, N_STATE))
+        self._out = np.zeros((1, N_OUTPUTS))
+
+    def reset(self, u):
+        reset_batch(self._P, self._S, u[None, :])
+
+    def frame(self, u, out, future):
+        step_batch(self._P, self._S, u[None, :], self._out)
+        out[:] = self._out[0]
+
+
+THESIS_ON_HOST = register(HostAlgorithm("thesis-on-host", THESIS.params, THESIS.inputs, THESIS.outputs,
+                                        {k: THESIS.bases[k] for k in ("params", "inputs", "outputs")},
+                                        make=_ThesisOnHost))
+
+
+def _on_host(cfg):
+    import dataclasses
+
+    return dataclasses.replace(cfg, algorithm="thesis-on-host", name=cfg.name + "@host")
+
+
+def test_replay_and_sweep_of_a_host_algorithm_equal_the_kernel_core_bit_for_bit(tmp_path):
+    from cueing.presets import load_config
+    from flightsim.configio import to_toml
+    from flightsim.replay import replay
+    from flightsim.sweep.task import Case, Task, run_task
+    from maneuvers.io import read_history
+
+    history = read_history(FC1)
+    cfgs = [load_config("fc1/af1-1"), load_config("fc1/cw-1"), load_config("final")]
+    tables, sums = replay(history, cfgs + [_on_host(c) for c in cfgs], chunk_frames=1000)
+    for i in range(len(cfgs)):
+        a, b = tables[i], tables[i + len(cfgs)]
+        for name in a.names:
+            np.testing.assert_array_equal(a[name], b[name], err_msg=name)
+        assert sums[i].corr_az == sums[i + len(cfgs)].corr_az
+        assert sums[i].frames_at_limit == sums[i + len(cfgs)].frames_at_limit
+    inputs = {name: history[name] for name in ("t_s", "ax_fps2", "ay_fps2", "az_fps2", "p_dps", "qbar_psf")}
+    from flightsim.fidelity.metrics import METRIC_NAMES
+
+    def run(configs):
+        cases = [Case(i, c, []) for i, c in enumerate(configs)]
+        return run_task(Task(0, "fc1", inputs, history.dt_s, cases, metrics=METRIC_NAMES)).results
+
+    kernel = run(["fc1/af1-1", "fc1/cw-1"])
+    files = []
+    for n in ("fc1/af1-1", "fc1/cw-1"):
+        files.append(tmp_path / f"{n.replace('/', '-')}.toml")
+        files[-1].write_text(to_toml(_on_host(load_config(n))))
+    host = run([str(f) for f in files])
+    for k, h in zip(kernel, host):
+        assert not k.error and not h.error, (k.error, h.error)
+        for m in METRIC_NAMES:
+            assert k.values[m] == h.values[m] or (k.values[m] != k.values[m] and h.values[m] != h.values[m]), m
+

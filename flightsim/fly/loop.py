@@ -39,7 +39,9 @@ import numpy as np
 
 from cueing.aot import closed_loop_state, run_closed_loop_chunk
 from cueing.config import CueingConfig
+from cueing.constants import G_FPS2
 from cueing.core import compile_params
+from cueing.host import HostGroup, host_algorithm, host_loop
 from cueing.layout import COMMANDS, INTERNALS, METRIC_NAMES, N_METRICS, N_OUTPUTS, OUTPUT_NAMES
 from cueing.plant import N_OUT as N_PLANT_OUT
 from cueing.plant import build_plant
@@ -337,6 +339,13 @@ class Flight:
             raise FlightsimError("configurations flown together must share one plant model "
                                  f"(got {', '.join(sorted(models))})")
         self.S, self.PS, self.Y = closed_loop_state(len(configs), plants[0].initial_state())
+        # a host algorithm (cueing.host: the MPC) flies its configurations through its own group
+        hosts = [host_algorithm(c) for c in configs]
+        if len({h.name if h else None for h in hosts}) > 1:
+            raise FlightsimError("configurations flown together must share one algorithm (got "
+                                 f"{', '.join(sorted({c.algorithm for c in configs}))})")
+        self.host = (HostGroup(host_loop(hosts[0]), configs, self.dt_s, self.PP, plants[0].initial_state())
+                     if hosts[0] else None)
         self._warm_up()
         self.tk_ahead = ahead(self.tk, TANKER_READS)
 
@@ -344,12 +353,29 @@ class Flight:
         """Load the compiled cueing and frame kernels now, on scratch state, so the first frame is on time."""
         S, PS, Y = (a.copy() for a in (self.S, self.PS, self.Y))
         nc = len(self.configs)
-        run_closed_loop_chunk(self.P, self.PP, S, PS, Y, np.zeros((1, len(PILOT_STATION))),
-                              np.zeros((nc, 1, N_OUTPUTS)), np.zeros((nc, 1, N_PLANT_OUT)), np.zeros((nc, N_METRICS)), 0)
+        if self.host is None:
+            run_closed_loop_chunk(self.P, self.PP, S, PS, Y, np.zeros((1, len(PILOT_STATION))),
+                                  np.zeros((nc, 1, N_OUTPUTS)), np.zeros((nc, 1, N_PLANT_OUT)), np.zeros((nc, N_METRICS)),
+                                  0)
+        else:
+            scratch = HostGroup(self.host.loop, self.configs, self.dt_s, self.PP, PS[0])
+            scratch.run(self._trim_inputs()[None, :])
         p = self.pilot
         w, lay, _ = work_buffer([np.zeros(N_X), np.zeros(N_GEO), np.zeros(N_FS), p.g, p.opp, p.ops, p.buf, p.noise,
                                  np.zeros(1), np.zeros((1, len(PILOT_STATION))), np.zeros((1, N_ROW))])
         frame(w, lay, 0, 0)
+
+    def _trim_inputs(self) -> np.ndarray:
+        """Aircraft inputs of trimmed level flight (a_z = -g), for a host algorithm's warm-up."""
+        u = np.zeros(len(PILOT_STATION))
+        u[PILOT_STATION.index("az_fps2")] = -G_FPS2
+        u[PILOT_STATION.index("qbar_psf")] = self.rx_trim.qbar_psf
+        return u
+
+    def _host_step(self, P, PP, S, PS, Y, u, out, fb, metrics, k0) -> None:
+        """``run_closed_loop_chunk``'s call for a host algorithm's group (it keeps its own state)."""
+        self.host.run(u, out, fb)
+        metrics[:] = self.host.metrics
 
     def endurance_s(self) -> float:
         """Seconds the receiver's fuel lasts at its trimmed fuel flow, down to the reserve: an upper
@@ -411,6 +437,12 @@ class Flight:
         w_tk = wv[i_tk:i_tk + len(TANKER_READS)]
         cue_every = 1 if realtime or telemetry is not None or plant_step is not None else B
         step = run_closed_loop_chunk if plant_step is None else plant_step
+        if self.host is not None:
+            if plant_step is not None:
+                raise FlightsimError(f"algorithm {self.host.loop.algorithm.name!r} does not fly a networked base yet")
+            step = self._host_step
+            for inst in self.host.instances:
+                inst.realtime = realtime  # a solve over its budget falls back (cueing.mpc)
         tel_every = telemetry.every if telemetry is not None else 0
         O, F = np.empty((nc, B, N_OUTPUTS)), np.empty((nc, B, N_PLANT_OUT))
         o_c, f_c = np.empty((nc, cue_every, N_OUTPUTS)), np.empty((nc, cue_every, N_PLANT_OUT))

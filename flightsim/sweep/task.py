@@ -147,8 +147,14 @@ def _configs(task: Task):
     return good, failed
 
 
+def algorithm_label(cfg) -> str:
+    """The ``algorithm`` column of a case: CW, AF1 or AF2 for the thesis core, else the system's name."""
+    return cfg.heave.algorithm if cfg.algorithm == "thesis" else cfg.algorithm
+
+
 def _run(task: Task):
     from cueing.core import compile_params
+    from cueing.host import HostGroup, host_algorithm, host_loop
     from cueing.plant import build_plant
     from flightsim.fidelity.metrics import Limits
 
@@ -156,30 +162,36 @@ def _run(task: Task):
     if not good:
         return results, {}
     u, dt_s = task.inputs, task.dt_s
-    by_model: dict[str, list] = {}
+    by_model: dict[tuple, list] = {}  # (host algorithm or None, plant model) -> cases
     for c, cfg in good:
-        by_model.setdefault(cfg.plant.model, []).append((c, cfg))
+        by_model.setdefault((host_algorithm(cfg), cfg.plant.model), []).append((c, cfg))
     plots = {}
-    for group in by_model.values():
+    for (host, _), group in by_model.items():
         cfgs = [cfg for _, cfg in group]
-        P = np.stack([compile_params(cfg, dt_s) for cfg in cfgs])
         built = {}  # one discretisation per distinct plant configuration (each costs tens of ms)
         for cfg in cfgs:
             if cfg.plant not in built:
                 built[cfg.plant] = build_plant(cfg.plant, dt_s)
         first = built[cfgs[0].plant]
-        PP = first.params[None, :] if len(built) == 1 else np.stack([built[cfg.plant].params for cfg in cfgs])
-        values, tr = run_block(P, PP, first.initial_state(), u, dt_s, task.metrics, Limits.from_configs(cfgs),
-                               task.plots, False if task.serial_kernel else None)
+        limits = Limits.from_configs(cfgs)
+        parallel = False if task.serial_kernel else None
+        if host is None:
+            P = np.stack([compile_params(cfg, dt_s) for cfg in cfgs])
+            PP = first.params[None, :] if len(built) == 1 else np.stack([built[cfg.plant].params for cfg in cfgs])
+            values, tr = run_block(P, PP, first.initial_state(), u, dt_s, task.metrics, limits, task.plots, parallel)
+        else:
+            group_run = HostGroup(host_loop(host), cfgs, dt_s, np.stack([built[cfg.plant].params for cfg in cfgs]),
+                                  first.initial_state())
+            values, tr = run_host_block(group_run, u, dt_s, task.metrics, limits, task.plots, parallel)
         cols = {m: values[m].tolist() for m in task.metrics}  # Python floats and str, each column at once
         for i, (c, cfg) in enumerate(group):
-            row = {"algorithm": cfg.heave.algorithm}
+            row = {"algorithm": algorithm_label(cfg)}
             row.update({m: cols[m][i] for m in task.metrics})
             results.append(CaseResult(c.index, row))
         if task.plots:
             from flightsim.fidelity.report import time_history_pngs
 
-            titles = [f"{c.config} ({cfg.heave.algorithm}, {task.source})" for c, cfg in group]
+            titles = [f"{c.config} ({algorithm_label(cfg)}, {task.source})" for c, cfg in group]
             plots.update(zip([c.index for c, _ in group], time_history_pngs(u["t_s"], tr, titles)))
     results.sort(key=lambda r: r.index)
     return results, plots
@@ -211,9 +223,8 @@ def run_block(P, PP, PS0, inputs: dict, dt_s: float, metrics, limits, want_trace
     ``flightsim.fidelity.metrics.Limits``), and with ``want_traces`` the series the time-history plots draw;
     ``parallel`` as ``cueing.batch.run_closed_loop_recording``'s (the metrics' too)."""
     from cueing.batch import record_offsets, run_closed_loop_recording
-    from cueing.constants import G_FPS2
     from cueing.layout import OUTPUT_NAMES
-    from flightsim.fidelity.metrics import limit_bounds, run_metrics
+    from flightsim.fidelity.metrics import limit_bounds
     from flightsim.replay import FEEDBACK_OUT
     from maneuvers.frames import INPUT_COLUMNS
 
@@ -239,6 +250,35 @@ def run_block(P, PP, PS0, inputs: dict, dt_s: float, metrics, limits, want_trace
     table = {name: np.asarray(inputs[name]) for name in INPUT_COLUMNS}
     table.update({name: out[j].T for j, name in enumerate(core)})
     table.update({name: fb[j].T for j, name in enumerate(plant)})
+    return _block_metrics(table, n, dt_s, metrics, limits, frames_at_limit, want_traces, parallel)
+
+
+def run_host_block(group, inputs: dict, dt_s: float, metrics, limits, want_traces: bool = False,
+                   parallel: bool | None = None):
+    """``run_block`` of a host algorithm's configurations (a fresh ``cueing.host.HostGroup``): the
+    whole history through the group, its frames at a limit counted as ``LimitCounter`` counts them."""
+    from cueing.layout import N_OUTPUTS, OUTPUT_NAMES
+    from flightsim.fidelity.metrics import LimitCounter
+    from flightsim.replay import FEEDBACK_OUT
+    from maneuvers.frames import INPUT_COLUMNS
+
+    n, T = group.n, len(inputs["t_s"])
+    u = np.column_stack([np.asarray(inputs[name], dtype=np.float64) for name in INPUT_COLUMNS[1:]])
+    out, fb = np.empty((n, T, N_OUTPUTS)), np.empty((n, T, len(FEEDBACK_OUT)))
+    group.run(u, out, fb, u, 0)  # the whole history known: a preview sees it
+    frames_at_limit = LimitCounter(limits, n, OUTPUT_NAMES, FEEDBACK_OUT)(out, fb).astype(np.float64)
+    core, plant = recorded_columns()
+    table = {name: np.asarray(inputs[name]) for name in INPUT_COLUMNS}
+    table.update({name: np.ascontiguousarray(out[:, :, OUTPUT_NAMES.index(name)]).T for name in core})
+    table.update({name: np.ascontiguousarray(fb[:, :, FEEDBACK_OUT.index(name)]).T for name in plant})
+    return _block_metrics(table, n, dt_s, metrics, limits, frames_at_limit, want_traces, parallel)
+
+
+def _block_metrics(table, n, dt_s, metrics, limits, frames_at_limit, want_traces, parallel):
+    """The block's ``metrics`` from its (frames, configs) ``table``, and its traces (``run_block``)."""
+    from cueing.constants import G_FPS2
+    from flightsim.fidelity.metrics import run_metrics
+
     got = run_metrics(table, dt_s, limits, compiled=True, frames_at_limit=frames_at_limit, parallel=parallel)
     values = {m: np.broadcast_to(np.array(got[m]), (n,)) for m in metrics}  # copies: none may view the buffer
     traces = {}

@@ -147,3 +147,23 @@ def test_replay_and_sweep_of_a_host_algorithm_equal_the_kernel_core_bit_for_bit(
         for m in METRIC_NAMES:
             assert k.values[m] == h.values[m] or (k.values[m] != k.values[m] and h.values[m] != h.values[m]), m
 
+
+
+def test_a_flight_of_the_host_core_equals_the_kernel_core_bit_for_bit():
+    from cueing.presets import load_config
+    from flightsim.fly.loop import Flight
+    from flightsim.fly.scenario import load_scenario
+
+    sc = load_scenario("fc1", {"duration_s": 6.0, "settle_s": 2.0})
+    cfg = load_config(sc.cueing.config)
+    runs = []
+    for c in (cfg, _on_host(cfg)):
+        blocks = []
+        rec = Flight(sc, [c]).run(observers=[lambda b: blocks.append((b.cueing.copy(), b.plant.copy()))])
+        runs.append((np.concatenate([b[0] for b in blocks], axis=1), np.concatenate([b[1] for b in blocks], axis=1),
+                     rec.metrics))
+    (cue_k, plant_k, m_k), (cue_h, plant_h, m_h) = runs
+    assert cue_k.shape[1] == round(6.0 * sc.rates.cueing_hz) and np.ptp(cue_k[0, :, 0]) > 0.1  # the cab moved
+    np.testing.assert_array_equal(cue_h, cue_k)  # the core's outputs, every frame
+    np.testing.assert_array_equal(plant_h, plant_k)  # the cab's sensors and truth
+    np.testing.assert_array_equal(m_h, m_k)

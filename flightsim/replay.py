@@ -25,7 +25,8 @@ from cueing.aot import closed_loop_state, run_closed_loop_chunk, run_open_loop_c
 from cueing.config import CueingConfig
 from cueing.host import HostGroup, host_algorithm, host_loop
 from cueing.constants import G_FPS2
-from cueing.layout import (METRIC_NAMES, N_INPUTS, N_METRICS, N_OUTPUTS, N_STATE, O_AZHF_FPS2, O_FAULT, O_INPUT_HELD,
+from cueing.layout import (M_FRAMES_FAULT, M_MAX_ABS_THETA_CMD_DEG, M_N, M_SUM_THETA_CMD_SQ, M_SUM_X, M_SUM_XX,
+                           M_SUM_XY, M_SUM_Y, M_SUM_YY, METRIC_NAMES, N_INPUTS, N_METRICS, N_OUTPUTS, N_STATE, O_AZHF_FPS2, O_FAULT, O_INPUT_HELD,
                            O_THETA_CMD_DEG, OUTPUT_NAMES, U_ACCEL_MEAS_V, U_PHI_MEAS_DEG, U_PSI_MEAS_DEG, U_THETA_MEAS_DEG)
 from cueing.params import compile_params
 from cueing.plant import build_plant
@@ -223,10 +224,11 @@ class Replay:
             th = out[i, :, O_THETA_CMD_DEG]
             y = chunk[TRUTH_COLUMNS[0]] + G_FPS2 if self.logged_cab else out[i, :, O_AZHF_FPS2]
             m = self._open_sums[i]
-            m[:6] += (len(x), x.sum(), y.sum(), (x * x).sum(), (y * y).sum(), (x * y).sum())
-            m[6] = max(m[6], np.abs(th).max())
-            m[7] += (th * th).sum()
-            m[9] += out[i, :, O_FAULT].sum()
+            m[[M_N, M_SUM_X, M_SUM_Y, M_SUM_XX, M_SUM_YY, M_SUM_XY]] += (
+                len(x), x.sum(), y.sum(), (x * x).sum(), (y * y).sum(), (x * y).sum())
+            m[M_MAX_ABS_THETA_CMD_DEG] = max(m[M_MAX_ABS_THETA_CMD_DEG], np.abs(th).max())
+            m[M_SUM_THETA_CMD_SQ] += (th * th).sum()
+            m[M_FRAMES_FAULT] += out[i, :, O_FAULT].sum()
 
     def summaries(self) -> list[RunSummary]:
         sums = self._open_sums if self.open_loop else self.metrics

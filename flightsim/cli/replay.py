@@ -260,8 +260,8 @@ def presets_cmd(
     rows = [(name, "" if preset_rating(name) is None else str(preset_rating(name)), load_config(name).description)
             for name in preset_names()]
     width = max(len(r[0]) for r in rows)
-    lines = ["presets (Gutridge Tables 5.1-5.6 and the final configuration; rating: the pilot's overall rating, "
-             "1 = excellent, the best, to 5 = extremely poor, Fig. 5.1)", "",
+    lines = ["presets (Gutridge Tables 5.1-5.6, the final configuration and the model-predictive ones; rating: "
+             "the pilot's overall rating, 1 = excellent, the best, to 5 = extremely poor, Fig. 5.1)", "",
              f"{'name':<{width}}  rating  description"]
     lines += [f"{name:<{width}}  {rating:>6}  {description}" for name, rating, description in rows]
     typer.echo("\n".join(lines))

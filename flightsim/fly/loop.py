@@ -437,9 +437,7 @@ class Flight:
         w_tk = wv[i_tk:i_tk + len(TANKER_READS)]
         cue_every = 1 if realtime or telemetry is not None or plant_step is not None else B
         step = run_closed_loop_chunk if plant_step is None else plant_step
-        if self.host is not None:
-            if plant_step is not None:
-                raise FlightsimError(f"algorithm {self.host.loop.algorithm.name!r} does not fly a networked base yet")
+        if self.host is not None and plant_step is None:  # (a networked base cues a host algorithm itself)
             step = self._host_step
             for inst in self.host.instances:
                 inst.realtime = realtime  # a solve over its budget falls back (cueing.mpc)

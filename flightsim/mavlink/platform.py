@@ -64,9 +64,9 @@ from pymavlink.quaternion import QuaternionBase
 
 from cueing.batch import reset_batch, step_batch
 from cueing.constants import D2R, G_FPS2
+from cueing.host import host_algorithm
 from cueing.layout import (N_INPUTS, N_METRICS, N_OUTPUTS, N_STATE, O_FAULT, O_PHI_CMD_DEG, O_PITCH_CMD_V,
-                           O_PSI_CMD_DEG, O_ROLL_CMD_V, O_THETA_CMD_DEG, O_YAW_CMD_V, P_PITCH_MAX_DEG, P_PITCH_MIN_DEG,
-                           U_AZ_FPS2)
+                           O_PSI_CMD_DEG, O_ROLL_CMD_V, O_THETA_CMD_DEG, O_YAW_CMD_V, U_AZ_FPS2)
 from cueing.observers import az_pair_sums, command_sums
 from cueing.tables import INPUTS, PLANT_OUTPUTS, SENSOR_WIRING
 from cueing.plant import (N_OUT, OUT_ACCEL_MEAS_V, OUT_AZ_CAB_FPS2, OUT_PHI_MEAS_DEG, OUT_PSI_MEAS_DEG,
@@ -517,7 +517,8 @@ class NetworkedPlant:
 
     :meth:`closed_loop_chunk` has ``cueing.batch.run_closed_loop_chunk``'s
     signature for a chunk of one frame: the core runs here (``reset_batch`` /
-    ``step_batch``) on the sample the base sent for frame k, the set-point goes
+    ``step_batch``; a host algorithm's instance, ``cueing.host``, for a configuration
+    of one, real time: its solves have their budget) on the sample the base sent for frame k, the set-point goes
     out, and ``Y`` becomes what the loop records as the plant's output (the
     sample the core read). The fidelity sums take the measured accelerometer as
     the cab's a_z (a remote base reports no truth), on received samples only:
@@ -569,12 +570,21 @@ class NetworkedPlant:
         self._pred = np.zeros(N_OUT)
         plant_output(self._mpp, self._mps, 0, self._my)
         self._next_hb = 0.0
+        # a host algorithm (cueing.host: the MPC) cues here in place of the core's row; a base is real time
+        host = host_algorithm(cfg)
+        self._host = host.make(cfg, dt_s) if host is not None else None
+        if self._host is not None:
+            self._host.realtime = True
+        self._pitch_min_deg, self._pitch_max_deg = cfg.command_limits()[:2]
 
     # -- link
     def connect(self, P=None) -> None:
         """Load the core's live kernels (on scratch state of parameter rows ``P``), then shake hands
         with the base: its frame rate, a new session, sample 0."""
-        if P is not None:
+        if self._host is not None:
+            self._host.reset(self._u[0])
+            self._host.frame(self._u[0], self._out[0], None)
+        elif P is not None:
             scratch = np.zeros((1, N_STATE))
             reset_batch(P[:1], scratch, self._u)
             step_batch(P[:1], scratch, self._u, self._out)
@@ -739,14 +749,20 @@ class NetworkedPlant:
         Y[0] = self._last_y
         if out.shape[1] == 1:
             fb[0, 0] = self._last_y
+        o = self._out[0]
         if k0 == 0:
             metrics[0] = 0.0
-            reset_batch(P, S, u)
-        step_batch(P, S, u, self._out)
-        o = self._out[0]
+        if self._host is None:
+            if k0 == 0:
+                reset_batch(P, S, u)
+            step_batch(P, S, u, self._out)
+        else:
+            if k0 == 0:
+                self._host.reset(u[0])
+            self._host.frame(u[0], o, None)
         if out.shape[1] == 1:
             out[0, 0] = o
-        self._metrics(metrics[0], u[0], o, P, fresh)
+        self._metrics(metrics[0], u[0], o, fresh)
         self._watch_fault(o[O_FAULT], t_s)
         q = _euler_to_quat(math.radians(o[O_PHI_CMD_DEG]), math.radians(o[O_THETA_CMD_DEG]), math.radians(o[O_PSI_CMD_DEG]))
         link = self.link
@@ -777,11 +793,11 @@ class NetworkedPlant:
         else:
             self._fault = None
 
-    def _metrics(self, m, u, o, P, fresh: bool) -> None:
+    def _metrics(self, m, u, o, fresh: bool) -> None:
         """The loop's fidelity sums (``cueing.observers``); the a_z pair only on a frame with its sample received."""
         if fresh:
             az_pair_sums(m, 0, 1, u[U_AZ_FPS2], self._sample[OUT_AZ_CAB_FPS2])
-        command_sums(m, 0, 1, o[O_THETA_CMD_DEG], P[0, P_PITCH_MIN_DEG], P[0, P_PITCH_MAX_DEG], o[O_FAULT])
+        command_sums(m, 0, 1, o[O_THETA_CMD_DEG], self._pitch_min_deg, self._pitch_max_deg, o[O_FAULT])
 
     def _floor_event(self, t_s: float) -> None:
         ff = self.link.floor_file

@@ -17,6 +17,7 @@ TUNE_EPILOG = """\b
 Examples:
   flightsim tune --history fc1 --algorithm af1 --objective perceived_err_rms --constraint 'limit_time_frac<0.01' --out best.toml
   flightsim tune --history fc2 --algorithm cw --objective corr_az --param heave.sc2=0.05:0.5 --out cw.toml
+  flightsim tune --history fc1 --algorithm mpc --objective cue_defect_score --popsize 5 --maxiter 5 --out mpc.toml
   flightsim replay fc1 --config best.toml
 """
 
@@ -80,8 +81,10 @@ def _print_result(history: str, res, out: Path | None) -> None:
 def tune_cmd(
     history: Annotated[str, typer.Option("--history", "-H", metavar="HISTORY",
                                          help="History file (.csv/.mcap) or a built-in one: fc1, fc2.")] = "fc1",
-    algorithm: Annotated[str, typer.Option("--algorithm", "-a", metavar="af1|af2|cw",
-                                           help="Heave algorithm to tune.")] = "af1",
+    algorithm: Annotated[str, typer.Option("--algorithm", "-a", metavar="af1|af2|cw|mpc",
+                                           help="Algorithm to tune: a thesis heave algorithm, or the "
+                                                "model-predictive cueing (its weights; slower: one "
+                                                "candidate at a time).")] = "af1",
     objective: Annotated[str, typer.Option("--objective", metavar="METRIC",
                                            help="Metric to optimise (errors minimised, correlations "
                                                 "maximised, gains brought to 1).")] = "perceived_err_rms",

@@ -13,9 +13,10 @@ infeasible one (a penalty ordering in the manner of Deb's rules). Unless the cal
 constrains ``limit_time_frac`` itself, ``DEFAULT_CONSTRAINTS`` apply (at a limit at most
 1 % of frames), and the result's ``note`` says so.
 
-The algorithm is fixed (``heave.algorithm``) and the gain schedule switched
-off, as in the thesis's fixed-gain presets, so the tuned gains are the ones
-in force on the history.
+The algorithm is fixed (``heave.algorithm``, or ``algorithm = "mpc"``: its
+candidates run one at a time on the host, ``cueing.host``) and the gain
+schedule switched off, as in the thesis's fixed-gain presets, so the tuned
+gains are the ones in force on the history.
 """
 
 from __future__ import annotations
@@ -35,9 +36,13 @@ SEARCH = {
     "AF1": (("heave.kp", 0.1, 10.0), ("heave.tau_il_s", 0.02, 6.0)),
     "AF2": (("heave.kp", 0.1, 10.0), ("heave.tau_il_s", 0.02, 6.0), ("heave.tau_ol_s", 0.5, 10.0)),
     "CW": (("heave.sc2", 0.02, 1.0), ("heave.tau_il_s", 0.02, 6.0)),
+    "MPC": (("mpc.az_gain", 0.05, 2.0), ("mpc.neutral_weight", 1e-4, 1.0), ("mpc.effort_weight", 1e-5, 1e-1)),
 }
 """Default parameters and bounds per algorithm: the thesis's KP x tau_IL (AF; Sc2 only scales KP
-when KI = 0) and Sc2 x tau_IL (CW), tau_OL for AF2; the ranges of issue 8's example grid."""
+when KI = 0) and Sc2 x tau_IL (CW), tau_OL for AF2; the ranges of issue 8's example grid; for the
+model-predictive cueing (``algorithm = "mpc"``) its wanted a_z gain and its pull to neutral and
+effort weights (docs/mpc.md)."""
+HOST = {"MPC": "mpc"}  # the --algorithm values that are systems of their own (``CueingConfig.algorithm``)
 
 # How each metric is optimised: "min" as it is, "max" negated, "abs" its magnitude, "one" |ln x| (gains: 1 is ideal).
 SENSE = {
@@ -155,17 +160,23 @@ class Evaluator:
         """run_metrics of every candidate row (one lockstep closed-loop batch)."""
         from cueing.batch import run_closed_loop
         from cueing.core import compile_params
+        from cueing.host import HostGroup, host_algorithm, host_loop
         from cueing.layout import N_METRICS, N_OUTPUTS, OUTPUT_NAMES
         from flightsim.fidelity.metrics import Limits, run_metrics
         from flightsim.replay import FEEDBACK_OUT
 
         cfgs = [self.config(r) for r in rows]
         n, t = len(cfgs), self.u.shape[0]
-        P = np.stack([compile_params(c, self.dt_s) for c in cfgs])
         out = np.zeros((n, t, N_OUTPUTS))
         fb = np.zeros((n, t, len(FEEDBACK_OUT)))
-        run_closed_loop(P, self.plant.params[None, :], self.plant.initial_state(), self.u, out, fb,
-                        np.zeros((n, N_METRICS)))
+        host = host_algorithm(cfgs[0])
+        if host is None:
+            P = np.stack([compile_params(c, self.dt_s) for c in cfgs])
+            run_closed_loop(P, self.plant.params[None, :], self.plant.initial_state(), self.u, out, fb,
+                            np.zeros((n, N_METRICS)))
+        else:  # one candidate at a time on the host (cueing.host), the history known ahead (a preview sees it)
+            HostGroup(host_loop(host), cfgs, self.dt_s, np.tile(self.plant.params, (n, 1)),
+                      self.plant.initial_state()).run(self.u, out, fb, self.u, 0)
         table = {"az_fps2": self.az}
         table.update({name: out[:, :, c].T for c, name in enumerate(OUTPUT_NAMES)})
         table.update({name: fb[:, :, c].T for c, name in enumerate(FEEDBACK_OUT)})
@@ -206,8 +217,9 @@ def tune(history, algorithm: str = "AF1", objective: str = "perceived_err_rms", 
             "its frames is infeasible (--constraint 'limit_time_frac<=X' replaces it)") if added else ""
     space = tuple(params) if params else SEARCH[algo]
     # merge builds new tables: the preset's own (cached) tables are never written to
+    fixed = {"algorithm": HOST[algo]} if algo in HOST else {"heave": {"algorithm": algo}}
     mapping = merge(config_mapping(base), {
-        "heave": {"algorithm": algo}, "schedule": {"enabled": False}, "name": name or f"tuned-{algo.lower()}",
+        **fixed, "schedule": {"enabled": False}, "name": name or f"tuned-{algo.lower()}",
         "description": (f"flightsim tune: {objective} minimised ({SENSE[objective]}) subject to "
                         f"{', '.join(map(str, cons)) or 'nothing'}, from {base}")})
     names = tuple(p[0] for p in space)

@@ -128,6 +128,7 @@ def _run(cfg: CueingConfig, test: OmctTest, omega_rad_s: float, qbar_psf: float,
     """Closed-loop run of one sine; returns (input signal, cab response signal) over the fitted window."""
     from cueing.batch import run_closed_loop
     from cueing.core import compile_params
+    from cueing.host import HostGroup, host_algorithm, host_loop
     from cueing.layout import N_METRICS, N_OUTPUTS, OUTPUT_NAMES
     from cueing.plant import build_plant
     from maneuvers.frames import INPUT_COLUMNS
@@ -148,8 +149,12 @@ def _run(cfg: CueingConfig, test: OmctTest, omega_rad_s: float, qbar_psf: float,
     plant = build_plant(cfg.plant, dt_s)
     out = np.zeros((1, n, N_OUTPUTS))
     fb = np.zeros((1, n, len(FEEDBACK_OUT)))
-    run_closed_loop(compile_params(cfg, dt_s)[None, :], plant.params[None, :], plant.initial_state(), u, out, fb,
-                    np.zeros((1, N_METRICS)))
+    host = host_algorithm(cfg)
+    if host is None:
+        run_closed_loop(compile_params(cfg, dt_s)[None, :], plant.params[None, :], plant.initial_state(), u, out, fb,
+                        np.zeros((1, N_METRICS)))
+    else:  # a host algorithm (the MPC), causal: the test's sine is not known ahead
+        HostGroup(host_loop(host), [cfg], dt_s, plant.params[None, :], plant.initial_state()).run(u, out, fb)
     y = {name: fb[0, k1:, c] for c, name in enumerate(FEEDBACK_OUT)}
     cols = {name: out[0, k1:, c] for c, name in enumerate(OUTPUT_NAMES)}
     cols.update(y)

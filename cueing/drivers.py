@@ -71,8 +71,9 @@ def bounds_hit(w, at, lo, hi, b0, i0, n, hit):
 # N_OUT, P0, N_P (its inputs', outputs' and parameters' workspace bases and counts), AIRCRAFT_AT ((history column, input
 # offset) pairs), PLANT_LOAD, PLANT_STEP, PLANT_STORE, PLANT_OUTPUT (the plant's), Y0, N_Y (its
 # outputs), SENSOR_AT ((plant output, algorithm input) offsets), COMMAND_AT (the algorithm outputs
-# the plant holds, in its input order), OBSERVE, OBSERVER_AT, M0, N_SUMS (the observer's kernel, the
-# offsets it reads and its sums), and the sibling drivers by their template names.
+# the plant holds, in its input order), OBSERVE, OBSERVE_UNMEASURED, OBSERVER_AT, M0, N_SUMS (the
+# observer's kernel, its kernel of a frame without a measured plant sample, the offsets it reads and
+# its sums), and the sibling drivers by their template names.
 
 
 def outputs_row(w, i, out):
@@ -271,6 +272,28 @@ def host_frame(w, PP, PS, Y, metrics, p_row, a_in, o_row, i0, k):
         metrics[i0, c] = w[M0 + c * LANES]
 
 
+def host_observe(w, metrics, p_row, u_row, o_row, y, measured):
+    """The observer takes one frame of one configuration from rows (its algorithm's parameters,
+    inputs and outputs, its host plant's outputs ``y``) into its sums ``metrics``; ``measured``
+    False: a frame whose plant sample was not measured (``OBSERVE_UNMEASURED``)."""
+    for c in range(N_P):
+        w[P0 + c * LANES] = p_row[c]
+    for c in range(N_IN):
+        w[U0 + c * LANES] = u_row[c]
+    for c in range(N_OUT):
+        w[O0 + c * LANES] = o_row[c]
+    for c in range(N_Y):
+        w[Y0 + c * LANES] = y[c]
+    for c in range(N_SUMS):
+        w[M0 + c * LANES] = metrics[c]
+    if measured:
+        OBSERVE(w, 1, OBSERVER_AT)
+    else:
+        OBSERVE_UNMEASURED(w, 1, OBSERVER_AT)
+    for c in range(N_SUMS):
+        metrics[c] = w[M0 + c * LANES]
+
+
 def step_rows(P_rows, S_rows, U_rows, out, reset, w):
     """One frame (or, ``reset``, the reset) of every row, inputs ``U_rows`` (N, N_IN), lanes of
     one block at a time on workspace ``w``."""
@@ -297,9 +320,11 @@ _TEMPLATES = {
     open_loop_block: {}, closed_loop_block: {}, open_loop_par: dict(parallel=True), open_loop_ser: {},
     closed_loop_par: dict(parallel=True), closed_loop_ser: {}, record_block: {},
     record_par: dict(parallel=True, nogil=True), record_ser: dict(nogil=True), step_rows: {}, host_frame: {},
+    host_observe: {},
 }
-KERNEL_ONLY = frozenset(t.__name__ for t in _TEMPLATES) - {"host_frame", "plant_outputs_load", "plant_outputs_store"}
-"""The templates that run an algorithm's kernels (not made for a host algorithm)."""
+_HOST_ALGORITHM = {"host_frame", "plant_outputs_load", "plant_outputs_store", "host_observe"}
+_HOST_PLANT = {"step_rows", "outputs_row", "host_observe"}
+"""The templates made for a loop of a host algorithm, and of a host plant (the others need the kernels)."""
 
 
 def make_drivers(loop) -> types.SimpleNamespace:
@@ -309,9 +334,13 @@ def make_drivers(loop) -> types.SimpleNamespace:
     g = dict(globals())
     g.update(bindings)
     made = {}
-    host = bindings["ALG_FRAME"] is None
+    keep = {t.__name__ for t in _TEMPLATES}
+    if bindings["ALG_FRAME"] is None:
+        keep &= _HOST_ALGORITHM
+    if bindings["PLANT_STEP"] is None:
+        keep &= _HOST_PLANT
     for template, options in _TEMPLATES.items():
-        if host and template.__name__ in KERNEL_ONLY:
+        if template.__name__ not in keep:
             continue
         f = types.FunctionType(template.__code__, g, template.__name__)
         f.__qualname__ = f"{template.__name__}__{loop.key}"

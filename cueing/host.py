@@ -1,4 +1,5 @@
-"""The closed-loop driver of host algorithms (``cueing.systems.HostAlgorithm``).
+"""The closed-loop drivers of host systems: host algorithms (``cueing.systems.HostAlgorithm``) and
+host plants (``cueing.systems.HostPlant``).
 
 A host algorithm runs one configuration at a time on the host (it may call a library per frame);
 its plant and observer are the loop's numba kernels, reached through ``host_frame`` of the one
@@ -9,6 +10,8 @@ holds the commands over [t_k, t_k+1) and writes sample k + 1.
 
 ``HostGroup`` carries the instances, plants and sums of configurations of one host algorithm
 across chunks; ``run`` has the semantics of ``cueing.batch.run_closed_loop_chunk``.
+``HostPlantLoop`` runs one configuration's algorithm (kernel or host) with a host plant's instance
+(a networked base), frame by frame.
 """
 
 from __future__ import annotations
@@ -16,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from cueing.aot import workspace
-from cueing.systems import ClosedLoop, HostAlgorithm, algorithm_of, drivers, plant
+from cueing.systems import MEASURED, MISSING, ClosedLoop, HostAlgorithm, HostPlant, Wiring, algorithm_of, drivers, plant
 from cueing.tables import AIRCRAFT_INPUTS
 
 
@@ -90,3 +93,81 @@ def host_algorithm(cfg) -> HostAlgorithm | None:
     """The host algorithm configuration ``cfg`` names, None for a kernel one (the thesis core)."""
     alg = algorithm_of(cfg)
     return alg if isinstance(alg, HostAlgorithm) else None
+
+
+class HostPlantLoop:
+    """Configuration ``cfg``'s algorithm with ``instance`` of host plant ``system``, wired by ``wiring``.
+
+    Frame k: ``instance.sample(k, y)``; the algorithm reads the aircraft inputs and the wired
+    sensors of y (NaN when the sample is ``MISSING``: its envelope holds, then fades), resets at
+    k == 0, commands; the observer takes the frame (its ``unmeasured`` kernel unless the sample was
+    ``MEASURED``); ``instance.hold`` gets the wired commands for [t_k, t_k+1). The recorded plant
+    output is the sample the algorithm read (the last one it had when it had none). A host
+    algorithm's instance runs real time (its solves have their budget)."""
+
+    def __init__(self, system: HostPlant, instance, cfg, dt_s: float, wiring: Wiring):
+        alg = algorithm_of(cfg)
+        self.loop = ClosedLoop(alg, system, wiring)
+        self.instance = instance
+        self._observe = drivers(self.loop).host_observe
+        self._host = alg.make(cfg, dt_s) if isinstance(alg, HostAlgorithm) else None
+        if self._host is not None:
+            self._host.realtime = True
+        else:  # the algorithm's own row driver (its loop with the motion base: compiled once for both)
+            self._step_rows = drivers(ClosedLoop(alg, plant("motion-base"))).step_rows
+        self._sensors = [(system.outputs.row[src], alg.inputs.row[dst]) for src, dst in wiring.sensors]
+        command = {dst: src for src, dst in wiring.commands}
+        self._commands = [alg.outputs.row[command[name]] for name in system.inputs]
+        self._aircraft = [(c, alg.inputs.row[name]) for c, name in enumerate(AIRCRAFT_INPUTS) if name in alg.inputs.row]
+        self._u, self._o = np.zeros((1, alg.inputs.size)), np.zeros((1, alg.outputs.size))
+        self._y, self._last_y = np.zeros(system.outputs.size), np.zeros(system.outputs.size)
+        self._cmd = np.zeros(len(system.inputs))
+
+    def warm_up(self, P) -> None:
+        """Compile (or load) the kernels on scratch rows, so that the first frame is on time."""
+        scratch = np.zeros((1, self.loop.observer_.sums.size))
+        if self._host is None:
+            S = np.zeros((1, self.loop.algorithm.state.size))
+            self._step_rows(P[:1], S, self._u, self._o, True, workspace())
+            self._step_rows(P[:1], S, self._u, self._o, False, workspace())
+            p_row = P[0]
+        else:
+            p_row = self._host.params_row
+        self._observe(workspace(), scratch[0], p_row, self._u[0], self._o[0], self._y, True)
+
+    def closed_loop_chunk(self, P, PP, S, PS, Y, inputs, out, fb, metrics, k0) -> None:
+        """``cueing.batch.run_closed_loop_chunk``'s call for one configuration (row 0 of P, S, Y,
+        metrics; PP and PS unused: the plant is the instance)."""
+        u, o, y, w = self._u[0], self._o[0], self._y, workspace()
+        record = out.shape[1] == inputs.shape[0]
+        for kk in range(inputs.shape[0]):
+            k = k0 + kk
+            status = self.instance.sample(k, y)
+            a_in = inputs[kk]
+            for c, at in self._aircraft:
+                u[at] = a_in[c]
+            for src, dst in self._sensors:
+                u[dst] = y[src]
+            if status != MISSING:
+                self._last_y[:] = y
+            Y[0] = self._last_y
+            if record:
+                fb[0, kk] = self._last_y
+            if k == 0:
+                metrics[0] = 0.0
+            if self._host is None:
+                if k == 0:
+                    self._step_rows(P, S, self._u, self._o, True, w)
+                self._step_rows(P, S, self._u, self._o, False, w)
+                p_row = P[0]
+            else:
+                if k == 0:
+                    self._host.reset(u)
+                self._host.frame(u, o, None)
+                p_row = self._host.params_row
+            if record:
+                out[0, kk] = o
+            self._observe(w, metrics[0], p_row, u, o, y, status == MEASURED)
+            for j, c in enumerate(self._commands):
+                self._cmd[j] = o[c]
+            self.instance.hold(self._cmd, k)

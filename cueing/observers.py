@@ -68,9 +68,18 @@ def fidelity_block(w, n, at):
                       w[fault + i])
 
 
+@nb.njit(**LANE)
+def fidelity_commands_block(w, n, at):
+    """``fidelity_block`` of a frame whose cab sample was not measured (a networked base's lost
+    sample): the command's sums alone, the a_z pair (and its count n) left as they are."""
+    m0, _, _, theta, pitch_min, pitch_max, fault = at
+    for i in range(n):
+        command_sums(w, m0 + i, LANES, w[theta + i], w[pitch_min + i], w[pitch_max + i], w[fault + i])
+
+
 FIDELITY = register(Observer(
     "fidelity",
     reads=(("algorithm", "inputs", "az_fps2"), ("plant", "outputs", "az_cab_fps2"),
            ("algorithm", "outputs", "theta_cmd_deg"), ("algorithm", "params", "pitch_min_deg"),
            ("algorithm", "params", "pitch_max_deg"), ("algorithm", "outputs", "fault")),
-    sums=METRICS, base=M[0] // LANES, kernel=fidelity_block))
+    sums=METRICS, base=M[0] // LANES, kernel=fidelity_block, unmeasured=fidelity_commands_block))

@@ -15,6 +15,11 @@ name with units), where its regions sit in a block workspace, and its numba bloc
   ``frame(u, out, future)`` (one row of its inputs in, one row of its outputs out; ``future``: the
   aircraft inputs of the frames ahead when a replay knows them, else None); the drivers write its
   rows into the workspace slots of its regions, so observers and plants see it as any algorithm;
+* a **host plant** (``HostPlant``): a plant outside the process, one configuration (a networked
+  base): its instance ``sample(k, y)`` writes its output of sample k (the sensors frame k reads) and
+  returns ``MEASURED``, ``PREDICTED`` (ridden through a lost sample) or ``MISSING`` (``y`` NaN: the
+  algorithm's envelope holds), ``hold(commands, k)`` holds the commands, in its input order, over
+  [t_k, t_k+1); ``cueing.host.HostPlantLoop`` drives it;
 * an **observer**: ``kernel(w, n, at)`` accumulating into its sums from the offsets ``at`` of the
   signals it reads (``reads``: (system, signal) pairs, system "algorithm" for an input, output
   or parameter, "plant" for a plant output).
@@ -129,19 +134,40 @@ class Plant:
         return (self.outputs_base + self.outputs.row[name]) * LANES
 
 
+MEASURED, PREDICTED, MISSING = range(3)
+"""What a host plant's sample of a frame is: measured, predicted in place of a lost one, or none."""
+
+
+@dataclass(frozen=True, eq=False)
+class HostPlant:
+    """A plant outside the process (see the module docstring): the algorithm outputs it holds
+    (``inputs``, by name), its outputs (a region placed at ``outputs_base`` for the observers); its
+    instances are made with their link's settings and handed to ``cueing.host.HostPlantLoop``."""
+
+    name: str
+    inputs: tuple
+    outputs: Region
+    outputs_base: int
+
+    at = Plant.at
+
+
 @dataclass(frozen=True, eq=False)
 class Observer:
-    """An observer: the signals it reads, its sums (a region at ``base``), its block kernel."""
+    """An observer: the signals it reads, its sums (a region at ``base``), its block kernel, and the
+    kernel of a frame whose plant outputs were not measured (a host plant's lost sample; default: the
+    same)."""
 
     name: str
     reads: tuple  # ((system, kind, signal), ...), system "algorithm" (kind its region) or "plant"
     sums: Region
     base: int
     kernel: Callable
+    unmeasured: Callable | None = None
 
 
 ALGORITHMS: dict[str, Algorithm | HostAlgorithm] = {}
-PLANTS: dict[str, Plant] = {}
+PLANTS: dict[str, Plant | HostPlant] = {}
 OBSERVERS: dict[str, Observer] = {}
 SHIPPED = ("cueing.core", "cueing.plant.kernel", "cueing.observers")  # the modules that register the shipped systems
 
@@ -180,7 +206,8 @@ def observer(name: str) -> Observer:
 
 def register(system):
     """File ``system`` under its name; returns it (a registered name cannot be taken twice)."""
-    table = {Algorithm: ALGORITHMS, HostAlgorithm: ALGORITHMS, Plant: PLANTS, Observer: OBSERVERS}[type(system)]
+    table = {Algorithm: ALGORITHMS, HostAlgorithm: ALGORITHMS, Plant: PLANTS, HostPlant: PLANTS,
+             Observer: OBSERVERS}[type(system)]
     if table.get(system.name, system) is not system:
         raise ValueError(f"a {type(system).__name__.lower()} {system.name!r} is registered already")
     table[system.name] = system
@@ -200,8 +227,8 @@ class Wiring:
 class ClosedLoop:
     """An algorithm, a plant and an observer, wired. ``key`` names its drivers (and their cache)."""
 
-    algorithm: Algorithm
-    plant: Plant
+    algorithm: Algorithm | HostAlgorithm
+    plant: Plant | HostPlant
     wiring: Wiring = Wiring()
     observer: Observer | None = None
 
@@ -233,11 +260,12 @@ class ClosedLoop:
             P0=a.bases["params"] * LANES, N_P=a.params.size,
             AIRCRAFT_AT=tuple((c, a.at("inputs", name)) for c, name in enumerate(AIRCRAFT_INPUTS)
                               if name in a.inputs.row),
-            PLANT_LOAD=p.load, PLANT_STEP=p.step, PLANT_STORE=p.store, PLANT_OUTPUT=p.output,
+            PLANT_LOAD=getattr(p, "load", None), PLANT_STEP=getattr(p, "step", None),
+            PLANT_STORE=getattr(p, "store", None), PLANT_OUTPUT=getattr(p, "output", None),
             Y0=p.outputs_base * LANES, N_Y=p.outputs.size,
             SENSOR_AT=tuple((p.at(src), a.at("inputs", dst)) for src, dst in self.wiring.sensors),
             COMMAND_AT=tuple(a.at("outputs", command[name]) for name in p.inputs),
-            OBSERVE=obs.kernel, OBSERVER_AT=(obs.base * LANES,) + tuple(signal(*r) for r in obs.reads),
+            OBSERVE=obs.kernel, OBSERVE_UNMEASURED=obs.unmeasured or obs.kernel, OBSERVER_AT=(obs.base * LANES,) + tuple(signal(*r) for r in obs.reads),
             M0=obs.base * LANES,
             N_SUMS=obs.sums.size,
         )

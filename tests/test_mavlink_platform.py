@@ -22,7 +22,7 @@ from cueing.plant import N_OUT, build_plant  # noqa: E402
 from cueing.presets import load_config  # noqa: E402
 from flightsim.cli import main  # noqa: E402
 from flightsim.errors import FlightsimError  # noqa: E402
-from flightsim.mavlink.platform import NetworkedPlant, PlatformServer  # noqa: E402
+from flightsim.mavlink.platform import NetworkedPlant, PlatformServer, flown_by  # noqa: E402
 from flightsim.mavlink.proxy import LossyProxy  # noqa: E402
 
 DT = 1.0 / 60.0
@@ -70,9 +70,11 @@ class Server:
 
 
 def client(port, **kw):
+    """A connected client and the frame step of its loop (``cueing.host.HostPlantLoop``)."""
     c = NetworkedPlant(f"udpout:127.0.0.1:{port}", CFG, DT, **kw)
-    c.connect(compile_params(CFG, DT)[None])
-    return c
+    step = flown_by(c, compile_params(CFG, DT)[None]).closed_loop_chunk
+    c.connect()
+    return c, step
 
 
 def assert_in_envelope(out):
@@ -106,9 +108,9 @@ def server():
 def test_clean_link_equals_the_in_process_plant(server):
     u = inputs(3.0)
     ref, ref_fb = run(run_closed_loop_chunk, u)
-    c = client(server[0])
+    c, step_c = client(server[0])
     try:
-        net, net_fb = run(c.closed_loop_chunk, u)
+        net, net_fb = run(step_c, u)
     finally:
         c.close()
     assert np.abs(ref[:, TH]).max() > 0.3 and np.abs(ref[:, PH]).max() > 0.3   # the commands move
@@ -120,9 +122,9 @@ def test_clean_link_equals_the_in_process_plant(server):
 
 def test_loss_duplication_delay_and_reordering_stay_in_the_envelope(server):
     proxy = LossyProxy(server[0], seed=3, loss_up=0.08, loss_down=0.08, dup=0.1, delay_s=0.002, jitter_s=0.03)
-    c = client(proxy.port, wait_s=0.02)
+    c, step_c = client(proxy.port, wait_s=0.02)
     try:
-        out, _ = run(c.closed_loop_chunk, inputs(4.0))
+        out, _ = run(step_c, inputs(4.0))
     finally:
         c.close()
         proxy.close()
@@ -134,14 +136,14 @@ def test_loss_duplication_delay_and_reordering_stay_in_the_envelope(server):
 
 def test_dead_peer_fades_to_neutral_without_waiting(server):
     proxy = LossyProxy(server[0])
-    c = client(proxy.port, feedback_timeout_s=0.2)
+    c, step_c = client(proxy.port, feedback_timeout_s=0.2)
     u = inputs(5.0)
     k_lost = int(2.0 / DT)
 
     def step(*a):
         if a[-1] == k_lost:
             proxy.cut = True   # nothing crosses from here on
-        c.closed_loop_chunk(*a)
+        step_c(*a)
 
     t0 = time.monotonic()
     try:
@@ -165,13 +167,13 @@ def test_dead_peer_fades_to_neutral_without_waiting(server):
 
 def test_lost_heartbeats_fade_although_feedback_comes(server):
     proxy = LossyProxy(server[0], drop_msgid=0)   # HEARTBEAT is message 0
-    c = client(proxy.port, heartbeat_timeout_s=0.2)
+    c, step_c = client(proxy.port, heartbeat_timeout_s=0.2)
 
     def paced(*a):
         # a loopback frame takes well under 1 ms: 240 of them could end before the 0.2 s
         # timeout passes in wall time, so they are paced to 5 ms (the timeout falls near frame 40)
         time.sleep(0.005)
-        c.closed_loop_chunk(*a)
+        step_c(*a)
 
     try:
         out, _ = run(paced, inputs(4.0))
@@ -195,14 +197,15 @@ def test_platform_process_killed_mid_run_and_terminated_cleanly(tmp_path):
     proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
     try:
         c = NetworkedPlant(f"udpout:127.0.0.1:{port}", CFG, DT, connect_timeout_s=60.0, feedback_timeout_s=0.2)
-        c.connect(compile_params(CFG, DT)[None])
+        step_c = flown_by(c, compile_params(CFG, DT)[None]).closed_loop_chunk
+        c.connect()
         k_lost = int(1.5 / DT)
 
         def step(*a):
             if a[-1] == k_lost:
                 proc.kill()
                 proc.wait(10)
-            c.closed_loop_chunk(*a)
+            step_c(*a)
 
         out, _ = run(step, inputs(4.0))
         c.close()

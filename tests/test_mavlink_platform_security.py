@@ -178,9 +178,13 @@ class ThreadBase:
 def moving_client(port, key, frames=240, floor=None):
     """A client that has flown ``frames`` frames of a sine in pitch and roll on the base (not closed)."""
     from test_mavlink_platform import inputs, run
+
+    from cueing.core import compile_params
+    from flightsim.mavlink.platform import flown_by
     c = NetworkedPlant(f"udpout:127.0.0.1:{port}", load_config("final", []), DT, key=key, wait_s=2.0, floor=floor)
+    step = flown_by(c, compile_params(c.cfg, DT)[None]).closed_loop_chunk
     c.connect()
-    run(c.closed_loop_chunk, inputs(frames * DT))
+    run(step, inputs(frames * DT))
     return c
 
 

@@ -186,7 +186,7 @@ def _links(flight, mavlink, rate_hz, platform, platform_link, realtime) -> tuple
             links["telemetry"] = Telemetry(mavlink, rate_hz, flight.dt_s)
             hooks["telemetry"] = FlightTelemetry(links["telemetry"], flight.frame)
         if platform is not None:
-            from flightsim.mavlink.platform import NetworkedPlant
+            from flightsim.mavlink.platform import NetworkedPlant, flown_by
 
             # under --realtime a frame waits at most half its time for the base's answer
             wait_s = platform_link["wait_s"]
@@ -195,9 +195,10 @@ def _links(flight, mavlink, rate_hz, platform, platform_link, realtime) -> tuple
             base = NetworkedPlant(platform, flight.configs[0], flight.dt_s, wait_s=wait_s,
                                   feedback_timeout_s=platform_link["timeout_s"], key=platform_link["key"],
                                   floor=platform_link["floor"])
-            base.connect(flight.P)
             links["platform"] = base
-            hooks["plant_step"] = base.closed_loop_chunk
+            loop = flown_by(base, flight.P)  # the kernels loaded before the base is asked for anything
+            base.connect()
+            hooks["plant_step"] = loop.closed_loop_chunk
     except BaseException:
         for link in links.values():
             link.close()

@@ -62,13 +62,11 @@ import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 from pymavlink.quaternion import QuaternionBase
 
-from cueing.batch import reset_batch, step_batch
 from cueing.constants import D2R, G_FPS2
-from cueing.host import host_algorithm
-from cueing.layout import (N_INPUTS, N_METRICS, N_OUTPUTS, N_STATE, O_FAULT, O_PHI_CMD_DEG, O_PITCH_CMD_V,
-                           O_PSI_CMD_DEG, O_ROLL_CMD_V, O_THETA_CMD_DEG, O_YAW_CMD_V, U_AZ_FPS2)
-from cueing.observers import az_pair_sums, command_sums
-from cueing.tables import INPUTS, PLANT_OUTPUTS, SENSOR_WIRING
+from cueing.host import HostPlantLoop
+from cueing.plant.kernel import MOTION_BASE
+from cueing.systems import MEASURED, MISSING, PREDICTED, HostPlant, Wiring, register
+from cueing.tables import PLANT_OUTPUTS, SENSOR_WIRING
 from cueing.plant import (N_OUT, OUT_ACCEL_MEAS_V, OUT_AZ_CAB_FPS2, OUT_PHI_MEAS_DEG, OUT_PSI_MEAS_DEG,
                           OUT_THETA_MEAS_DEG, S_PHI_DEG, S_PHI_DOT_DPS, S_PSI_DEG, S_PSI_DOT_DPS, S_THETA_DEG,
                           S_THETA_DOT_DPS, build_plant, plant_output, plant_step)
@@ -93,7 +91,12 @@ REST_DEG = 0.01             # at rest at neutral: every cab angle within this ..
 REST_DPS = 0.01             # ... and every cab rate within this
 SETTLE_MAX_S = 5.0          # after the fade, wait at most this long for rest
 POLL_MAX_DATAGRAMS = 256    # datagrams the base handles between its clock's duties
-_SENSOR_ROWS = tuple((INPUTS.row[dst], PLANT_OUTPUTS.row[src]) for src, dst in SENSOR_WIRING)  # (core input, plant output)
+NETWORKED_BASE = register(HostPlant(
+    "networked-base", ("theta_cmd_deg", "phi_cmd_deg", "psi_cmd_deg", "pitch_cmd_v", "roll_cmd_v", "yaw_cmd_v", "fault"),
+    PLANT_OUTPUTS, MOTION_BASE.outputs_base))
+"""A base across the network (``NetworkedPlant``): its outputs the motion base's (the cab's a_z from the
+accelerometer: a remote base reports no truth)."""
+NETWORKED_WIRING = Wiring(sensors=SENSOR_WIRING, commands=tuple((name, name) for name in NETWORKED_BASE.inputs))
 
 
 def ride_through_frames(rate_hz: float) -> int:
@@ -513,23 +516,18 @@ class LinkReport:
 
 
 class NetworkedPlant:
-    """The networked base in place of the in-process plant, for one configuration.
-
-    :meth:`closed_loop_chunk` has ``cueing.batch.run_closed_loop_chunk``'s
-    signature for a chunk of one frame: the core runs here (``reset_batch`` /
-    ``step_batch``; a host algorithm's instance, ``cueing.host``, for a configuration
-    of one, real time: its solves have their budget) on the sample the base sent for frame k, the set-point goes
-    out, and ``Y`` becomes what the loop records as the plant's output (the
-    sample the core read). The fidelity sums take the measured accelerometer as
-    the cab's a_z (a remote base reports no truth), on received samples only:
-    ``metrics`` ``n`` counts those frames.
+    """The networked base (``NETWORKED_BASE``, a host plant) for one configuration, driven by
+    ``cueing.host.HostPlantLoop`` (:func:`flown_by`): :meth:`sample` gives the loop the sample the
+    base sent for frame k, :meth:`hold` sends the set-point. The fidelity sums take the measured
+    accelerometer as the cab's a_z (a remote base reports no truth), on received samples only
+    (``metrics`` ``n`` counts those frames).
 
     Ride-through: a copy of the configuration's plant model steps on the
-    core's commands alongside the base. A frame whose sample is lost, up to
+    algorithm's commands alongside the base. A frame whose sample is lost, up to
     ``ride_through_frames(rate)`` (``RIDE_THROUGH_S``) in a row while the
-    link is healthy, hands the core the model's sample plus the last received
+    link is healthy, hands the algorithm the model's sample plus the last received
     sample's offset from the model's (``y = y_model,k + (y_j - y_model,j)``).
-    Beyond that, or while the link is unhealthy, the core gets NaN: its
+    Beyond that, or while the link is unhealthy, the algorithm gets NaN: its
     envelope holds, then latches a fault and fades. Call :meth:`connect`
     first, :meth:`close` after (it ends the session: the base fades and is free).
     """
@@ -559,38 +557,19 @@ class NetworkedPlant:
         self._last_fb_t = 0.0        # flight time of the newest sample
         self._healthy = True
         self._fault = None           # the report's entry of the fault in force
-        self._u = np.zeros((1, N_INPUTS))
-        self._out = np.zeros((1, N_OUTPUTS))
         self._sample = np.full(N_OUT, math.nan)
-        self._last_y = np.zeros(N_OUT)
         model = build_plant(cfg.plant, dt_s)
         self._mpp, self._mps = model.params, model.initial_state()
         self._my = np.zeros(N_OUT)   # the model's sample of the coming frame
         self._offset = np.zeros(N_OUT)
-        self._pred = np.zeros(N_OUT)
         plant_output(self._mpp, self._mps, 0, self._my)
         self._next_hb = 0.0
-        # a host algorithm (cueing.host: the MPC) cues here in place of the core's row; a base is real time
-        host = host_algorithm(cfg)
-        self._host = host.make(cfg, dt_s) if host is not None else None
-        if self._host is not None:
-            self._host.realtime = True
-        self._pitch_min_deg, self._pitch_max_deg = cfg.command_limits()[:2]
 
     # -- link
-    def connect(self, P=None) -> None:
-        """Load the core's live kernels (on scratch state of parameter rows ``P``), then shake hands
-        with the base: its frame rate, a new session, sample 0."""
-        if self._host is not None:
-            self._host.reset(self._u[0])
-            self._host.frame(self._u[0], self._out[0], None)
-        elif P is not None:
-            scratch = np.zeros((1, N_STATE))
-            reset_batch(P[:1], scratch, self._u)
-            step_batch(P[:1], scratch, self._u, self._out)
-        plant_step(self._mpp, self._mps.copy(), 0.0, 0.0, 0.0, 0, np.zeros(N_OUT))   # the model's kernel
-        az_pair_sums(np.zeros(N_METRICS), 0, 1, 0.0, 0.0)                              # and the sums'
-        command_sums(np.zeros(N_METRICS), 0, 1, 0.0, -1.0, 1.0, 0.0)
+    def connect(self) -> None:
+        """Load the ride-through model's kernel, then shake hands with the base: its frame rate, a
+        new session, sample 0."""
+        plant_step(self._mpp, self._mps.copy(), 0.0, 0.0, 0.0, 0, np.zeros(N_OUT))
         self.link = link = Link(self.url, SYSTEM_ID, CLIENT_COMPONENT, self.key, CLIENT_LINK_ID, self.floor)
         try:
             link.save_floor(FLOOR_LEAD_TICKS)    # reserved before the first message goes out
@@ -712,71 +691,49 @@ class NetworkedPlant:
             self._healthy = healthy
         return healthy
 
-    # -- the frame
-    def closed_loop_chunk(self, P, PP, S, PS, Y, inputs, out, fb, metrics, k0) -> None:
-        """Frame ``k0`` (a chunk of one frame, one configuration): see the class doc."""
-        if inputs.shape[0] != 1:
-            raise ValueError(f"a networked base steps one frame a call, got {inputs.shape[0]}")
-        t_s = k0 * self.dt_s
-        self._want = k0
-        self._poll(k0, self.wait_s if self._healthy else 0.0)
+    # -- the frame (cueing.host.HostPlantLoop: sample, the algorithm, hold)
+    def sample(self, k: int, y: np.ndarray) -> int:
+        """Sample k into ``y``: the base's, else the ride-through's prediction, else NaN (see the class doc)."""
+        t_s = k * self.dt_s
+        self._want = k
+        self._poll(k, self.wait_s if self._healthy else 0.0)
         healthy = self._health(t_s)
         rep = self.report
         rep.frames += 1
-        fresh = self._have == k0 and healthy
-        y = None
-        if fresh:
-            y = self._sample
-            self._missing = 0
-            np.subtract(y, self._my, out=self._offset)
-        else:
-            rep.frames_without_feedback += 1
-            self._missing += 1
-            if healthy and self._have >= 0 and self._missing <= self.ride_frames:
-                y = self._pred
-                np.add(self._my, self._offset, out=y)
-                rep.frames_predicted += 1
         if not healthy:
             rep.frames_unhealthy += 1
-        u = self._u[0]
-        u[:inputs.shape[1]] = inputs[0]     # the aircraft inputs lead the layout
-        for dst, src in _SENSOR_ROWS:
-            u[dst] = math.nan if y is None else y[src]
-        if y is not None:
-            self._last_y[:] = y
-        u = self._u
-        # the recorded plant output: the sample the core read (the last one it had when it had none)
-        Y[0] = self._last_y
-        if out.shape[1] == 1:
-            fb[0, 0] = self._last_y
-        o = self._out[0]
-        if k0 == 0:
-            metrics[0] = 0.0
-        if self._host is None:
-            if k0 == 0:
-                reset_batch(P, S, u)
-            step_batch(P, S, u, self._out)
-        else:
-            if k0 == 0:
-                self._host.reset(u[0])
-            self._host.frame(u[0], o, None)
-        if out.shape[1] == 1:
-            out[0, 0] = o
-        self._metrics(metrics[0], u[0], o, fresh)
-        self._watch_fault(o[O_FAULT], t_s)
-        q = _euler_to_quat(math.radians(o[O_PHI_CMD_DEG]), math.radians(o[O_THETA_CMD_DEG]), math.radians(o[O_PSI_CMD_DEG]))
+        if self._have == k and healthy:
+            self._missing = 0
+            y[:] = self._sample
+            np.subtract(y, self._my, out=self._offset)
+            return MEASURED
+        rep.frames_without_feedback += 1
+        self._missing += 1
+        if healthy and self._have >= 0 and self._missing <= self.ride_frames:
+            np.add(self._my, self._offset, out=y)
+            rep.frames_predicted += 1
+            return PREDICTED
+        y[:] = math.nan
+        return MISSING
+
+    def hold(self, cmd: np.ndarray, k: int) -> None:
+        """The set-point of frame k to the base (``NETWORKED_BASE.inputs``: the angles it flies, the
+        volts its ride-through model steps on, the algorithm's fault latch for the report)."""
+        theta, phi, psi, pitch_v, roll_v, yaw_v, fault = cmd
+        self._watch_fault(fault, k * self.dt_s)
+        q = _euler_to_quat(math.radians(phi), math.radians(theta), math.radians(psi))
         link = self.link
-        link.mav.set_attitude_target_send(int(round(k0 * 1000.0 / self.rate_hz)), SYSTEM_ID, BASE_COMPONENT,
+        link.mav.set_attitude_target_send(int(round(k * 1000.0 / self.rate_hz)), SYSTEM_ID, BASE_COMPONENT,
                                           TYPE_MASK, q, 0.0, 0.0, 0.0, 0.0)
-        # the model steps on the command the base steps on: its sample of frame k0 + 1
-        plant_step(self._mpp, self._mps, o[O_PITCH_CMD_V], o[O_ROLL_CMD_V], o[O_YAW_CMD_V], k0, self._my)
+        # the model steps on the command the base steps on: its sample of frame k + 1
+        plant_step(self._mpp, self._mps, pitch_v, roll_v, yaw_v, k, self._my)
         now = time.monotonic()
         if now >= self._next_hb:
             link.mav.heartbeat_send(mavlink.MAV_TYPE_ONBOARD_CONTROLLER, mavlink.MAV_AUTOPILOT_INVALID, 0, 0,
                                     mavlink.MAV_STATE_ACTIVE)
             self._next_hb = now + 1.0 / HEARTBEAT_HZ
             link.keep_floor()
-            self._floor_event(t_s)
+            self._floor_event(k * self.dt_s)
 
     def _watch_fault(self, fault: float, t_s: float) -> None:
         """A latched fault gets its own entry: when, why (the link's state), for how many frames."""
@@ -793,12 +750,6 @@ class NetworkedPlant:
         else:
             self._fault = None
 
-    def _metrics(self, m, u, o, fresh: bool) -> None:
-        """The loop's fidelity sums (``cueing.observers``); the a_z pair only on a frame with its sample received."""
-        if fresh:
-            az_pair_sums(m, 0, 1, u[U_AZ_FPS2], self._sample[OUT_AZ_CAB_FPS2])
-        command_sums(m, 0, 1, o[O_THETA_CMD_DEG], self._pitch_min_deg, self._pitch_max_deg, o[O_FAULT])
-
     def _floor_event(self, t_s: float) -> None:
         ff = self.link.floor_file
         if ff is not None and ff.error:
@@ -814,3 +765,11 @@ class NetworkedPlant:
             self.link.close()
             self._floor_event(self.report.frames * self.dt_s)
             self.link = None
+
+
+def flown_by(base: NetworkedPlant, P: np.ndarray) -> HostPlantLoop:
+    """The loop of ``base``'s configuration (its parameter rows ``P`` for the thesis core) on the base,
+    its kernels loaded: its ``closed_loop_chunk`` is a flight's ``plant_step``."""
+    loop = HostPlantLoop(NETWORKED_BASE, base, base.cfg, base.dt_s, NETWORKED_WIRING)
+    loop.warm_up(P)
+    return loop

@@ -169,7 +169,7 @@ def test_fly_duration_shorter_than_the_settling_names_duration(monkeypatch, caps
     line = _line(capsys)
     assert line.startswith("flightsim: error: --duration 3: ") and "settle_s = 3 s" in line
     assert main(["fly", "fc1", "--duration", "-1", "--no-plot"]) == 2
-    assert "--duration -1: must be positive" in _line(capsys)
+    assert "--duration -1: must lie in (0, 36000] s (at most 10 hours), got -1.0" in _line(capsys)
 
 
 def test_a_schedule_that_turns_negative_inside_the_envelope_is_refused(tmp_path, capsys):

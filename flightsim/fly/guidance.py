@@ -24,30 +24,36 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numba as nb
 import numpy as np
 
 from cueing.constants import RAD2DEG
 from cueing.core import KERNEL
+from cueing.typedconfig import POSITIVE, setting, validate
 from flightsim.fly.pilot import Operator, OperatorParams, operator_step
 
 
 
 @dataclass(frozen=True)
 class GuidanceParams:
-    """The formation task's guidance gains and limits (units in the names)."""
+    """The formation task's guidance gains and limits (units in the names), each positive."""
 
-    k_z_per_s: float = 0.25            # vertical-speed command per ft of height error
-    gamma_max_deg: float = 6.0         # climb/descent flight-path limit
-    k_x_per_s: float = 0.15            # closure speed per ft of along-track error
-    accel_close_fps2: float = 1.5      # deceleration the closure profile plans for
-    closure_max_fps: float = 60.0      # largest overtake speed
-    k_y_deg_per_ft: float = 0.05       # bank per ft of lateral error
-    k_yd_deg_per_fps: float = 0.5      # bank per ft/s of lateral rate
-    bank_max_deg: float = 15.0
-    k_ti_per_ft: float = 0.002         # throttle re-trim per ft of speed error integrated
-    alpha_lag_s: float = 5.0
+    SECTION: ClassVar[str] = "pilot.guidance"
+    k_z_per_s: float = setting(0.25, POSITIVE)  # vertical-speed command per ft of height error
+    gamma_max_deg: float = setting(6.0, POSITIVE)  # climb/descent flight-path limit
+    k_x_per_s: float = setting(0.15, POSITIVE)  # closure speed per ft of along-track error
+    accel_close_fps2: float = setting(1.5, POSITIVE)  # deceleration the closure profile plans for
+    closure_max_fps: float = setting(60.0, POSITIVE)  # largest overtake speed
+    k_y_deg_per_ft: float = setting(0.05, POSITIVE)  # bank per ft of lateral error
+    k_yd_deg_per_fps: float = setting(0.5, POSITIVE)  # bank per ft/s of lateral rate
+    bank_max_deg: float = setting(15.0, POSITIVE)
+    k_ti_per_ft: float = setting(0.002, POSITIVE)  # throttle re-trim per ft of speed error integrated
+    alpha_lag_s: float = setting(5.0, POSITIVE)
+
+    def __post_init__(self):
+        validate(self)
 
 
 @dataclass(frozen=True)

@@ -12,17 +12,16 @@ it and the file.
 
 from __future__ import annotations
 
-import dataclasses
 import datetime
 import math
 import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 from cueing.errors import ConfigError
-from cueing.typedconfig import from_mapping, merge, read_toml, to_mapping
+from cueing.typedconfig import NONNEGATIVE, POSITIVE, Rule, from_mapping, merge, read_toml, setting, to_mapping, validate, within
 from flightsim.fly.guidance import PilotParams
 from maneuvers.errors import ManeuverError
 from maneuvers.generators import parse_signal
@@ -32,44 +31,56 @@ START_UTC = "2000-01-01T12:00:00Z"
 """The default start time of a flight (J2000): its recording's log times are this plus t_s."""
 
 
-def _positive(obj, section: str, *names: str) -> None:
-    for n in names:
-        if not getattr(obj, n) > 0:
-            raise ConfigError(f"{section}.{n}", f"must be positive, got {getattr(obj, n)!r}")
+ALTITUDE_FT = within(0.0, 60000.0, "above sea level")
+OFFSET_FT = within(-2000.0, 2000.0, "a formation offset")
 
 
 @dataclass(frozen=True)
 class AircraftStart:
     """An aircraft's start: wings level, trimmed, at this airspeed and altitude."""
 
+    SECTION: ClassVar[str] = "receiver"
     aircraft: str = "f18"
-    ktas: float = 205.0
-    alt_ft: float = 1000.0
+    ktas: float = setting(205.0, POSITIVE)
+    alt_ft: float = setting(1000.0, ALTITUDE_FT)
     heading_deg: float = 0.0
+
+    def __post_init__(self):
+        validate(self)
 
 
 @dataclass(frozen=True)
 class TankerStart:
     """The tanker's start relative to the receiver, and its reference track."""
 
+    SECTION: ClassVar[str] = "tanker"
     aircraft: str = "MD11"
-    ktas: float = 205.0
-    alt_ft: float = 2000.0
+    ktas: float = setting(205.0, POSITIVE)
+    alt_ft: float = setting(2000.0, ALTITUDE_FT)
     ahead_ft: float = 2000.0       # along the receiver's heading
     right_ft: float = 0.0
     refuel: bool = True            # in formation the tanker tops the receiver's tanks up to their start contents
+
+    def __post_init__(self):
+        validate(self)
 
 
 @dataclass(frozen=True)
 class Formation:
     """The formation point in the tanker's track frame, and when formation counts as lost."""
 
-    aft_ft: float = 100.0
-    below_ft: float = 20.0
-    right_ft: float = 0.0
-    capture_ft: float = 50.0       # all three errors within this: in formation
-    lost_ft: float = 500.0         # once in formation, any error beyond this stops the flight
-    rendezvous_max_ft: float = 10000.0   # before formation, a distance beyond this stops it
+    SECTION: ClassVar[str] = "formation"
+    aft_ft: float = setting(100.0, OFFSET_FT)
+    below_ft: float = setting(20.0, OFFSET_FT)
+    right_ft: float = setting(0.0, OFFSET_FT)
+    capture_ft: float = setting(50.0, POSITIVE)  # all three errors within this: in formation
+    lost_ft: float = setting(500.0, POSITIVE)  # once in formation, any error beyond this stops the flight
+    rendezvous_max_ft: float = setting(10000.0, POSITIVE)  # before formation, a distance beyond this stops it
+
+    def __post_init__(self):
+        validate(self)
+        if self.lost_ft <= self.capture_ft:
+            raise ConfigError("formation.lost_ft", f"must exceed formation.capture_ft = {self.capture_ft:g} ft")
 
 
 @dataclass(frozen=True)
@@ -77,16 +88,29 @@ class Turbulence:
     """JSBSim's own turbulence (``atmosphere/turb-type``): MIL-F-8785C (Dryden form) by
     default, with its severity index (1 light, 3 moderate, 6 severe) and the wind at 20 ft."""
 
+    SECTION: ClassVar[str] = "turbulence"
     model: Literal["none", "milspec", "tustin"] = "milspec"
-    severity: int = 1
-    wind_20ft_kt: float = 15.0
+    severity: int = setting(1, within(0, 7, "the MIL-F-8785C index"))
+    wind_20ft_kt: float = setting(15.0, within(0.0, 100.0))
+
+    def __post_init__(self):
+        validate(self)
 
 
 @dataclass(frozen=True)
 class Rates:
-    fdm_hz: float = 120.0
-    cueing_hz: float = 60.0
-    tanker_hz: float = 15.0
+    SECTION: ClassVar[str] = "rates"
+    fdm_hz: float = setting(120.0, POSITIVE)
+    cueing_hz: float = setting(60.0, POSITIVE)
+    tanker_hz: float = setting(15.0, POSITIVE)
+
+    def __post_init__(self):
+        validate(self)
+        for name in ("cueing_hz", "tanker_hz"):
+            ratio = self.fdm_hz / getattr(self, name)
+            if getattr(self, name) > self.fdm_hz or abs(ratio - round(ratio)) > 1e-9:
+                raise ConfigError(f"rates.{name}", f"must divide rates.fdm_hz = {self.fdm_hz:g} Hz into whole steps, "
+                                                   f"got {getattr(self, name):g} Hz")
 
 
 @dataclass(frozen=True)
@@ -111,10 +135,11 @@ class Mangen:
 
 @dataclass(frozen=True)
 class Scenario:
+    SECTION: ClassVar[str] = ""
     name: str = "fc1"
     description: str = ""
-    duration_s: float = 120.0
-    settle_s: float = 3.0          # the pilot holds the trim this long while the motion system calibrates
+    duration_s: float = setting(120.0, Rule(lo=0.0, hi=36000.0, lo_open=True, note="at most 10 hours"))
+    settle_s: float = setting(3.0, NONNEGATIVE)  # the pilot holds the trim this long while the motion system calibrates
     seed: int = 1
     receiver: AircraftStart = field(default_factory=AircraftStart)
     tanker: TankerStart = field(default_factory=TankerStart)
@@ -124,20 +149,15 @@ class Scenario:
     pilot: PilotParams = field(default_factory=PilotParams)
     cueing: Cueing = field(default_factory=Cueing)
     mangen: tuple[Mangen, ...] = ()
-    lat_deg: float = 45.0
+    lat_deg: float = setting(45.0, within(-80.0, 80.0))
     lon_deg: float = 0.0
     start_utc: str = START_UTC     # the flight's t_s = 0 in UTC, ISO 8601 (the wall clock under --realtime)
 
     def __post_init__(self):
-        if not self.duration_s > 0:
-            raise ConfigError("duration_s", f"must be positive, got {self.duration_s!r}")
-        if not 0.0 <= self.settle_s:
-            raise ConfigError("settle_s", f"must be zero or positive, got {self.settle_s!r}")
+        validate(self)
         if not self.settle_s < self.duration_s:
             raise ConfigError("duration_s", f"{self.duration_s:g} s is not longer than settle_s = {self.settle_s:g} s, "
                                             "the time the pilot holds the trim before the task starts")
-        if self.duration_s > 36000.0:
-            raise ConfigError("duration_s", f"{self.duration_s!r} s is over 10 hours")
         try:
             when = datetime.datetime.fromisoformat(self.start_utc)
         except (TypeError, ValueError):
@@ -145,34 +165,10 @@ class Scenario:
         if when is None or when.utcoffset() is None or not 1970 <= when.year <= 2100:
             raise ConfigError("start_utc", f"must be a UTC date and time from 1970 to 2100 with its offset, "
                                            f"e.g. \"{START_UTC}\", got {self.start_utc!r}")
-        if not -80.0 <= self.lat_deg <= 80.0:
-            raise ConfigError("lat_deg", f"must lie in [-80, 80], got {self.lat_deg!r}")
-        r = self.rates
-        _positive(r, "rates", "fdm_hz", "cueing_hz", "tanker_hz")
-        for name in ("cueing_hz", "tanker_hz"):
-            ratio = r.fdm_hz / getattr(r, name)
-            if getattr(r, name) > r.fdm_hz or abs(ratio - round(ratio)) > 1e-9:
-                raise ConfigError(f"rates.{name}", f"must divide rates.fdm_hz = {r.fdm_hz:g} Hz into whole steps, "
-                                                   f"got {getattr(r, name):g} Hz")
-        for sec, ac in (("receiver", self.receiver), ("tanker", self.tanker)):
-            _positive(ac, sec, "ktas")
-            if not 0.0 <= ac.alt_ft <= 60000.0:
-                raise ConfigError(f"{sec}.alt_ft", f"must lie in [0, 60000] ft above sea level, got {ac.alt_ft!r}")
-        f = self.formation
-        for n in ("aft_ft", "below_ft", "right_ft"):
-            if abs(getattr(f, n)) > 2000.0:
-                raise ConfigError(f"formation.{n}", f"{getattr(f, n)!r} ft is no formation (|offset| <= 2000 ft)")
+        r, f = self.rates, self.formation
         if self.tanker.alt_ft - f.below_ft < 0.0:
             raise ConfigError("formation.below_ft", f"{f.below_ft:g} ft below the tanker at tanker.alt_ft = "
                                                     f"{self.tanker.alt_ft:g} ft puts the formation point below sea level")
-        _positive(f, "formation", "capture_ft", "lost_ft", "rendezvous_max_ft")
-        if f.lost_ft <= f.capture_ft:
-            raise ConfigError("formation.lost_ft", f"must exceed formation.capture_ft = {f.capture_ft:g} ft")
-        t = self.turbulence
-        if not 0 <= t.severity <= 7:
-            raise ConfigError("turbulence.severity", f"must be 0..7 (MIL-F-8785C index), got {t.severity!r}")
-        if not 0.0 <= t.wind_20ft_kt <= 100.0:
-            raise ConfigError("turbulence.wind_20ft_kt", f"must lie in [0, 100] kt, got {t.wind_20ft_kt!r}")
         for i, m in enumerate(self.mangen):
             try:
                 top = parse_signal(m.kind, dict(m.params)).top_frequency()
@@ -184,10 +180,6 @@ class Scenario:
                                                             "it would alias")
         for n in ("pitch", "roll", "throttle"):
             getattr(self.pilot, n).check(f"pilot.{n}")
-        g = self.pilot.guidance
-        for fld in dataclasses.fields(g):
-            if not getattr(g, fld.name) > 0:
-                raise ConfigError(f"pilot.guidance.{fld.name}", f"must be positive, got {getattr(g, fld.name)!r}")
 
 
 def _mapping(spec: str) -> tuple[dict[str, Any], str]:

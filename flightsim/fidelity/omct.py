@@ -31,6 +31,7 @@ import numpy as np
 
 from cueing.config import CueingConfig
 from cueing.constants import D2R, G_FPS2
+from flightsim.fidelity.metrics import OMEGA_1RAD_S
 
 OMCT_FREQUENCIES_RAD_S = tuple(10.0 ** (k / 5.0) for k in range(-5, 7))
 """0.100, 0.158, 0.251, 0.398, 0.631, 1.000, 1.585, 2.512, 3.981, 6.310, 10.00, 15.85 rad/s."""
@@ -153,8 +154,8 @@ def _run(cfg: CueingConfig, test: OmctTest, omega_rad_s: float, qbar_psf: float,
     if host is None:
         run_closed_loop(compile_params(cfg, dt_s)[None, :], plant.params[None, :], plant.initial_state(), u, out, fb,
                         np.zeros((1, N_METRICS)))
-    else:  # a host algorithm (the MPC), causal: the test's sine is not known ahead
-        HostGroup(host_loop(host), [cfg], dt_s, plant.params[None, :], plant.initial_state()).run(u, out, fb)
+    else:  # a host algorithm (the MPC): the test's input is known ahead, as a replay's (a preview sees it)
+        HostGroup(host_loop(host), [cfg], dt_s, plant.params[None, :], plant.initial_state()).run(u, out, fb, u, 0)
     y = {name: fb[0, k1:, c] for c, name in enumerate(FEEDBACK_OUT)}
     cols = {name: out[0, k1:, c] for c, name in enumerate(OUTPUT_NAMES)}
     cols.update(y)
@@ -216,6 +217,46 @@ def to_csv(rows: list[dict]) -> str:
     for r in rows:
         lines.append(",".join(str(r[c]).lower() if c in ("test", "limited") else repr(float(r[c])) for c in CSV_COLUMNS))
     return "\n".join(lines) + "\n"
+
+
+def bode_compare(series: dict, file, test: str = "heave", title: str = "") -> None:
+    """Gain (top) and phase (bottom) of one test for several configurations (``series``: label ->
+    ``run_omct`` rows) on one pair of axes, into ``file`` (PNG); a frequency measured at a clamp or
+    stop is drawn hollow (its gain is not the linear response)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    spec = {t.name: t for t in TESTS}[test]
+    fig, (ax_g, ax_p) = plt.subplots(2, 1, figsize=(6.4, 6), sharex=True, constrained_layout=True)
+    for label, rows in series.items():
+        sel = [r for r in rows if r["test"] == test]
+        w = np.array([r["omega_rad_s"] for r in sel])
+        g = np.array([r["gain"] if r["gain"] > 0.0 else np.nan for r in sel])
+        ph = np.array([r["phase_deg"] for r in sel])
+        lim = np.array([r["limited"] for r in sel], dtype=bool)
+        (line,) = ax_g.loglog(w, g, "o-", lw=1.2, label=label)
+        ax_p.semilogx(w, ph, "o-", lw=1.2, color=line.get_color())
+        if lim.any():
+            for ax, v in ((ax_g, g), (ax_p, ph)):
+                ax.plot(w[lim], v[lim], "o", mfc="white", color=line.get_color())
+    ax_g.set_title(spec.title, fontsize=10)
+    ax_g.set_ylabel(f"gain: {spec.gain_label}", fontsize=8)
+    ax_g.legend(fontsize=8)
+    ax_p.set_ylim(-180, 180)
+    ax_p.set_yticks(range(-180, 181, 90))
+    ax_p.set_ylabel("phase (deg)")
+    ax_p.set_xlabel("frequency (rad/s)")
+    for ax in (ax_g, ax_p):
+        ax.grid(True, which="both", alpha=0.3)
+        ax.axvline(OMEGA_1RAD_S, color="0.5", lw=0.8, ls=":")
+    if title:
+        fig.suptitle(title, fontsize=9)
+    try:
+        fig.savefig(file, dpi=100, format="png")
+    finally:
+        plt.close(fig)
 
 
 def bode_plot(rows: list[dict], file, title: str = "") -> None:

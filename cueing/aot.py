@@ -111,6 +111,7 @@ def run_closed_loop_record(P, PP, S, PS, Y, inputs, out_at, out, fb_at, fb, lim_
     return True
 
 
-def closed_loop_state(n: int, PS0: np.ndarray):
-    """(S, PS, Y) for ``n`` rows starting a closed-loop replay at k0 == 0 (``cueing.batch`` re-exports it)."""
-    return np.zeros((n, N_STATE)), np.tile(np.asarray(PS0, dtype=np.float64), (n, 1)), np.zeros((n, N_OUT))
+def closed_loop_state(n: int, PS0: np.ndarray, n_state: int = N_STATE):
+    """(S, PS, Y) for ``n`` rows starting a closed-loop replay at k0 == 0 (``cueing.batch`` re-exports
+    it); ``n_state``: the algorithm's state slots (the thesis core's by default)."""
+    return np.zeros((n, n_state)), np.tile(np.asarray(PS0, dtype=np.float64), (n, 1)), np.zeros((n, N_OUT))

@@ -25,19 +25,29 @@ import numpy as np
 from cueing.aot import closed_loop_state, run_closed_loop_record, workspace  # noqa: F401  (closed_loop_state: re-exported)
 from cueing.core import THESIS
 from cueing.drivers import RECORD_FRAMES  # noqa: F401  (re-exported)
-from cueing.layout import LANES, METRIC_NAMES, N_METRICS, N_STATE, O  # noqa: F401  (METRIC_NAMES, N_METRICS re-exported)
+from cueing.layout import LANES, METRIC_NAMES, N_METRICS, N_STATE  # noqa: F401  (METRIC_NAMES, N_METRICS re-exported)
 from cueing.observers import FIDELITY  # noqa: F401  (registers the fidelity sums)
 from cueing.plant.kernel import MOTION_BASE, WY
 from cueing.systems import ClosedLoop, drivers
 
 
 THESIS_LOOP = ClosedLoop(THESIS, MOTION_BASE)
-"""The thesis core flying the motion base, observed by the fidelity sums: the loop of every replay."""
+"""The thesis core flying the motion base, observed by the fidelity sums: the loop of every replay
+of the thesis core (and the default ``loop`` of the drivers below)."""
+_LOOPS = {THESIS.name: THESIS_LOOP}
+
+
+def kernel_loop(alg) -> ClosedLoop:
+    """The loop of kernel algorithm ``alg`` (``cueing.systems.Algorithm``) with the motion base and the
+    fidelity sums, made once per algorithm: ``THESIS_LOOP`` for the thesis core."""
+    loop = _LOOPS.get(alg.name)
+    if loop is None:
+        loop = _LOOPS[alg.name] = ClosedLoop(alg, MOTION_BASE)
+    return loop
 _D = drivers(THESIS_LOOP)
 closed_loop_frame = _D.closed_loop_frame  # (w, n, PP, PS, Y, i0, a_in, k), shared with cueing.analysis
 _open_loop_par, _open_loop_ser = _D.open_loop_par, _D.open_loop_ser
-_closed_loop_par, _closed_loop_ser = _D.closed_loop_par, _D.closed_loop_ser
-_closed_loop_record_par, _closed_loop_record_ser = _D.record_par, _D.record_ser
+_closed_loop_ser, _closed_loop_record_ser = _D.closed_loop_ser, _D.record_ser  # what cueing.aot_build exports
 _step_rows = _D.step_rows
 
 
@@ -62,7 +72,7 @@ def run_open_loop_chunk(P, S, inputs, out, k0):
         _open_loop_ser(P, S, inputs, out, k0, workspace())
 
 
-def run_closed_loop_chunk(P, PP, S, PS, Y, inputs, out, fb, metrics, k0):
+def run_closed_loop_chunk(P, PP, S, PS, Y, inputs, out, fb, metrics, k0, loop=THESIS_LOOP):
     """Frames k0 .. k0 + T - 1 of a closed-loop replay of aircraft inputs (T, 5).
 
     PP (N or 1, plant params); S (N, N_STATE) core state; PS (N, plant state);
@@ -73,10 +83,11 @@ def run_closed_loop_chunk(P, PP, S, PS, Y, inputs, out, fb, metrics, k0):
     accumulate into ``metrics``. ``out`` (N, T, N_OUTPUTS) and ``fb`` (N, T,
     plant outputs) are written when their T matches, else (T = 0) only the metrics.
     """
+    d = _D if loop is THESIS_LOOP else drivers(loop)
     if _parallel(P.shape[0], inputs.shape[0]):
-        _closed_loop_par(P, PP, S, PS, Y, inputs, out, fb, metrics, k0)
+        d.closed_loop_par(P, PP, S, PS, Y, inputs, out, fb, metrics, k0)
     else:
-        _closed_loop_ser(P, PP, S, PS, Y, inputs, out, fb, metrics, k0, workspace())
+        d.closed_loop_ser(P, PP, S, PS, Y, inputs, out, fb, metrics, k0, workspace())
 
 
 def run_open_loop(P, inputs, out):
@@ -84,11 +95,11 @@ def run_open_loop(P, inputs, out):
     run_open_loop_chunk(P, np.zeros((P.shape[0], N_STATE)), inputs, out, 0)
 
 
-def run_closed_loop(P, PP, PS0, inputs, out, fb, metrics):
+def run_closed_loop(P, PP, PS0, inputs, out, fb, metrics, loop=THESIS_LOOP):
     """Replay a whole history closed loop, every row's plant starting at PS0;
-    ``out``/``fb`` of T = 0 record only ``metrics``."""
-    S, PS, Y = closed_loop_state(P.shape[0], PS0)
-    run_closed_loop_chunk(P, PP, S, PS, Y, inputs, out, fb, metrics, 0)
+    ``out``/``fb`` of T = 0 record only ``metrics``; ``loop``: a kernel algorithm's (``kernel_loop``)."""
+    S, PS, Y = closed_loop_state(P.shape[0], PS0, loop.algorithm.state.size)
+    run_closed_loop_chunk(P, PP, S, PS, Y, inputs, out, fb, metrics, 0, loop)
 
 
 def step_batch(P, S, U_rows, out):
@@ -105,16 +116,17 @@ def reset_batch(P, S, U_rows):
 # ---------------------------------------------------------------- recording chosen columns
 
 
-def record_offsets(core_names, plant_names) -> tuple[np.ndarray, np.ndarray]:
-    """Block-workspace offsets (lane 0) of core outputs ``core_names`` (``OUTPUT_NAMES``)
+def record_offsets(core_names, plant_names, loop=THESIS_LOOP) -> tuple[np.ndarray, np.ndarray]:
+    """Block-workspace offsets (lane 0) of the algorithm's outputs ``core_names`` (``OUTPUT_NAMES``)
     and plant outputs ``plant_names`` (the plant's ``N_OUT``, in its order by index), for
-    :func:`run_closed_loop_recording`."""
-    core = [getattr(O, name) for name in core_names]
+    :func:`run_closed_loop_recording` of ``loop``."""
+    core = [loop.algorithm.at("outputs", name) for name in core_names]
     plant = [WY + c * LANES for c in plant_names]
     return np.array(core, dtype=np.int64), np.array(plant, dtype=np.int64)
 
 
-def run_closed_loop_recording(P, PP, PS0, inputs, out_at, out, fb_at, fb, parallel=None, bounds=None):
+def run_closed_loop_recording(P, PP, PS0, inputs, out_at, out, fb_at, fb, parallel=None, bounds=None,
+                              loop=THESIS_LOOP):
     """:func:`run_closed_loop` of a whole history recording chosen columns only, time-contiguous:
     ``out`` (len(out_at), N, T) the core outputs at workspace offsets ``out_at``, ``fb``
     (len(fb_at), N, T) the plant outputs at ``fb_at`` (:func:`record_offsets`), each
@@ -144,10 +156,11 @@ def run_closed_loop_recording(P, PP, PS0, inputs, out_at, out, fb_at, fb, parall
         raise ValueError("run_closed_loop_recording: bounds must be (offsets, offsets, lo, hi) with lo/hi "
                          "(offsets, configurations) and a count per configuration")
     frames_at_bounds[:] = 0.0
-    S, PS, Y = closed_loop_state(n, PS0)
+    S, PS, Y = closed_loop_state(n, PS0, loop.algorithm.state.size)
     par = (_parallel(n, t) and nb.get_num_threads() > 1) if parallel is None else parallel
     args = (P, PP, S, PS, Y, inputs, out_at, out, fb_at, fb, lim_out_at, lim_fb_at, lo, hi, frames_at_bounds)
+    d = _D if loop is THESIS_LOOP else drivers(loop)
     if par:
-        _closed_loop_record_par(*args)
-    elif not run_closed_loop_record(*args):  # the serial driver compiled at install, else the JIT's
-        _closed_loop_record_ser(*args)
+        d.record_par(*args)
+    elif loop is not THESIS_LOOP or not run_closed_loop_record(*args):  # the thesis core's compiled at install
+        d.record_ser(*args)

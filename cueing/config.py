@@ -27,6 +27,9 @@ from cueing.constants import (ACCEL_JUMP_MAX_FPS2, ACCEL_MAX_FPS2, ACCEL_V_JUMP_
 from cueing.constants import G_FPS2, R2D  # noqa: F401  (re-exported)
 
 Algorithm = Literal["CW", "AF1", "AF2"]
+THESIS_ALGORITHM = "thesis"
+"""The default ``CueingConfig.algorithm``: the thesis core (``cueing.core.THESIS``), the one runners
+reach without looking it up (no JIT loaded for it: its drivers are compiled at install)."""
 
 
 WASHOUT_ORDER = within(1, 3, "1: the thesis's first-order high-pass; 2, 3: Reid & Nahon style")
@@ -296,7 +299,7 @@ class CueingConfig:
     SECTION: ClassVar[str] = ""
     name: str = "final"
     description: str = ""
-    algorithm: str = "thesis"
+    algorithm: str = THESIS_ALGORITHM
     heave: HeaveConfig = field(default_factory=HeaveConfig)
     surge: SurgeConfig = field(default_factory=SurgeConfig)
     sway: SwayConfig = field(default_factory=SwayConfig)

@@ -51,6 +51,7 @@ from cueing import trig
 from cueing.blocks import (LANE, ab2, ab2_lag, brake, clamp, euler_lag, rate_limit_toward, sos_settle, sos_step,
                            stop_speed, table_factor)
 from cueing.constants import D2R, G_FPS2, R2D, RAD2DEG
+from cueing.config import THESIS_ALGORITHM
 from cueing.layout import (CORE_PARAMS, CORE_STATE, INPUTS, LANES, N_AXES, N_INPUTS, N_PARAMS, N_STATE, OUTPUTS,
                            SCRATCH, SOS_STATE_Z0, SOS_STATE_Z1, SOS_STATE_Z2, TILT_MODE_COMMAND, TILT_MODE_OFF,
                            U_ACCEL_MEAS_V, U_AX_FPS2, U_AY_FPS2, U_AZ_FPS2, U_P_DPS, U_PHI_MEAS_DEG, U_PSI_MEAS_DEG,
@@ -702,7 +703,7 @@ def block_clear(w, n):
 
 
 THESIS = register(Algorithm(
-    "thesis", CORE_PARAMS, CORE_STATE, INPUTS, OUTPUTS,
+    THESIS_ALGORITHM, CORE_PARAMS, CORE_STATE, INPUTS, OUTPUTS,
     bases=dict(params=P[0] // LANES, state=S[0] // LANES, inputs=U[0] // LANES, outputs=O[0] // LANES,
                scratch=T[0] // LANES),
     load=core_load, store=core_store, reset=core_reset, frame=core_frame, compile_params=compile_params,

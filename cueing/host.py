@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from cueing.aot import workspace
+from cueing.config import THESIS_ALGORITHM
 from cueing.systems import MEASURED, MISSING, ClosedLoop, HostAlgorithm, HostPlant, Wiring, algorithm_of, drivers, plant
 from cueing.tables import AIRCRAFT_INPUTS
 
@@ -90,7 +91,10 @@ def host_loop(alg: HostAlgorithm) -> ClosedLoop:
 
 
 def host_algorithm(cfg) -> HostAlgorithm | None:
-    """The host algorithm configuration ``cfg`` names, None for a kernel one (the thesis core)."""
+    """The host algorithm configuration ``cfg`` names, None for a kernel one (the thesis core: no
+    look-up, which would load the JIT)."""
+    if cfg.algorithm == THESIS_ALGORITHM:
+        return None
     alg = algorithm_of(cfg)
     return alg if isinstance(alg, HostAlgorithm) else None
 

@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 from cueing.layout import M
-from cueing.tables import AIRCRAFT_INPUTS, COMMAND_WIRING, LANES, SENSOR_WIRING, Region
+from cueing.tables import AIRCRAFT_INPUTS, COMMAND_WIRING, INPUTS, LANES, OUTPUTS, SENSOR_WIRING, Region
 
 ALGORITHM_SLOTS = M[0] // LANES
 """The block workspace's algorithm area: the thesis core's regions, before the observer's sums
@@ -186,14 +186,23 @@ def algorithm(name: str) -> Algorithm | HostAlgorithm:
 
 
 def algorithm_of(cfg) -> Algorithm | HostAlgorithm:
-    """The algorithm a configuration names (``CueingConfig.algorithm``); a ConfigError if none is
-    registered under that name."""
-    try:
-        return algorithm(cfg.algorithm)
-    except KeyError as e:
-        from cueing.errors import ConfigError
+    """The algorithm a configuration names (``CueingConfig.algorithm``). A ConfigError if none is
+    registered under that name, or if its inputs and outputs are not the recording's
+    (``cueing.tables.INPUTS``, ``OUTPUTS``: what replays, recordings and metrics read), or a kernel
+    algorithm has no ``compile_params`` (a configuration is compiled into its parameter row)."""
+    from cueing.errors import ConfigError
 
+    try:
+        alg = algorithm(cfg.algorithm)
+    except KeyError as e:
         raise ConfigError("algorithm", e.args[0]) from None
+    if alg.inputs.names != INPUTS.names or alg.outputs.names != OUTPUTS.names:
+        raise ConfigError("algorithm", f"{alg.name!r} does not take and give the recording's signals "
+                                       "(cueing.tables INPUTS and OUTPUTS): it runs through ClosedLoop's drivers, "
+                                       "not from a configuration")
+    if isinstance(alg, Algorithm) and alg.compile_params is None:
+        raise ConfigError("algorithm", f"{alg.name!r} has no compile_params: a configuration cannot select it")
+    return alg
 
 
 def plant(name: str) -> Plant:
@@ -265,7 +274,8 @@ class ClosedLoop:
             Y0=p.outputs_base * LANES, N_Y=p.outputs.size,
             SENSOR_AT=tuple((p.at(src), a.at("inputs", dst)) for src, dst in self.wiring.sensors),
             COMMAND_AT=tuple(a.at("outputs", command[name]) for name in p.inputs),
-            OBSERVE=obs.kernel, OBSERVE_UNMEASURED=obs.unmeasured or obs.kernel, OBSERVER_AT=(obs.base * LANES,) + tuple(signal(*r) for r in obs.reads),
+            OBSERVE=obs.kernel, OBSERVE_UNMEASURED=obs.unmeasured or obs.kernel,
+            OBSERVER_AT=(obs.base * LANES,) + tuple(signal(*r) for r in obs.reads),
             M0=obs.base * LANES,
             N_SUMS=obs.sums.size,
         )

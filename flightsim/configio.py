@@ -4,11 +4,8 @@ from __future__ import annotations
 
 import tomli_w
 
-from cueing.config import CueingConfig
+from cueing.config import THESIS_ALGORITHM, CueingConfig
 from cueing.typedconfig import to_mapping
-
-
-THESIS = CueingConfig.algorithm  # the default algorithm, written without its key
 
 
 def to_toml(cfg: CueingConfig) -> str:
@@ -16,6 +13,6 @@ def to_toml(cfg: CueingConfig) -> str:
     configurations are written without ``algorithm`` and the ``mpc`` section (as before either
     existed: their recordings and results stay byte-identical)."""
     data = to_mapping(cfg)
-    if cfg.algorithm == THESIS:
+    if cfg.algorithm == THESIS_ALGORITHM:
         del data["algorithm"], data["mpc"]
     return tomli_w.dumps(data)

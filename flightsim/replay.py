@@ -18,17 +18,21 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
 from cueing.aot import closed_loop_state, run_closed_loop_chunk, run_open_loop_chunk
 from cueing.config import CueingConfig
-from cueing.host import HostGroup, host_algorithm, host_loop
+from cueing.config import THESIS_ALGORITHM
+from cueing.host import HostGroup, host_loop
 from cueing.constants import G_FPS2
 from cueing.layout import (M_FRAMES_FAULT, M_MAX_ABS_THETA_CMD_DEG, M_N, M_SUM_THETA_CMD_SQ, M_SUM_X, M_SUM_XX,
-                           M_SUM_XY, M_SUM_Y, M_SUM_YY, METRIC_NAMES, N_INPUTS, N_METRICS, N_OUTPUTS, N_STATE, O_AZHF_FPS2, O_FAULT, O_INPUT_HELD,
-                           O_THETA_CMD_DEG, OUTPUT_NAMES, U_ACCEL_MEAS_V, U_PHI_MEAS_DEG, U_PSI_MEAS_DEG, U_THETA_MEAS_DEG)
+                           M_SUM_XY, M_SUM_Y, M_SUM_YY, METRIC_NAMES, N_INPUTS, N_METRICS, N_OUTPUTS, N_STATE,
+                           O_AZHF_FPS2, O_FAULT, O_INPUT_HELD, O_THETA_CMD_DEG, OUTPUT_NAMES, U_ACCEL_MEAS_V,
+                           U_PHI_MEAS_DEG, U_PSI_MEAS_DEG, U_THETA_MEAS_DEG)
 from cueing.params import compile_params
+from cueing.systems import HostAlgorithm, algorithm_of
 from cueing.plant import build_plant
 from cueing.plant.config import PLANT_MODELS
 from cueing.plant.layout import PLANT_OUTPUTS
@@ -124,9 +128,9 @@ class Replay:
                                      f"history has no {', '.join(missing)} column{'s' if len(missing) > 1 else ''}")
         self.plant = plant
         self.configs = [with_plant(c, plant, seed) for c in configs]
-        self.P = np.stack([compile_params(c, dt_s) for c in self.configs])
+        # None: the thesis core (its drivers compiled at install: reached without loading the JIT)
+        algorithms = [None if c.algorithm == THESIS_ALGORITHM else algorithm_of(c) for c in self.configs]
         n = len(self.configs)
-        self.S = np.zeros((n, N_STATE))
         self.k0 = 0
         self.metrics = np.zeros((n, N_METRICS))
         self.held = np.zeros(n, dtype=np.int64)
@@ -138,26 +142,41 @@ class Replay:
         self.cab_source = ("cab a_z" if not self.open_loop else
                            "logged cab a_z (the logged run's, not this configuration's)" if self.logged_cab
                            else "commanded a_zHF (open loop: no cab)")
-        self.groups = []  # (rows, PP, S, PS, Y) per plant layout of the thesis core's configurations
+        self.groups = []  # (rows, P, PP, S, PS, Y, chunk driver) per kernel algorithm and plant layout
         self.host_groups = []  # (rows, cueing.host.HostGroup) per host algorithm (cueing.systems.HostAlgorithm)
-        hosts = [host_algorithm(c) for c in self.configs]
-        if self.open_loop and any(hosts):
-            name = next(c.name for c, h in zip(self.configs, hosts) if h)
-            raise FlightsimError(f"configuration {name!r}: algorithm {next(filter(None, hosts)).name!r} runs closed "
-                                 "loop only (its plant is its prediction model): choose a plant model, not 'none'")
-        if not self.open_loop:
-            by_model: dict[str, list[int]] = {}
+        if self.open_loop:
+            other = next((c for c, a in zip(self.configs, algorithms) if a is not None), None)
+            if other is not None:
+                raise FlightsimError(f"configuration {other.name!r}: an open-loop replay (plant 'none') runs the "
+                                     f"thesis core only, not algorithm {other.algorithm!r}: choose a plant model")
+            self.P = np.stack([compile_params(c, dt_s) for c in self.configs])
+            self.S = np.zeros((n, N_STATE))
+        else:
+            by_model: dict[tuple, list[int]] = {}
             by_host: dict[str, list[int]] = {}
-            for i, (c, h) in enumerate(zip(self.configs, hosts)):
-                (by_host.setdefault(h.name, []) if h else by_model.setdefault(c.plant.model, [])).append(i)
+            for i, (c, a) in enumerate(zip(self.configs, algorithms)):
+                if isinstance(a, HostAlgorithm):
+                    by_host.setdefault(a.name, []).append(i)
+                else:
+                    by_model.setdefault((a and a.name, c.plant.model), []).append(i)
             for idx in by_model.values():
+                alg = algorithms[idx[0]]
                 plants = [build_plant(self.configs[i].plant, dt_s) for i in idx]
                 PP = np.stack([p.params for p in plants])
-                S, PS, Y = closed_loop_state(len(idx), plants[0].initial_state())
-                self.groups.append((np.array(idx), PP, S, PS, Y))
+                if alg is None:
+                    P = np.stack([compile_params(self.configs[i], dt_s) for i in idx])
+                    S, PS, Y = closed_loop_state(len(idx), plants[0].initial_state())
+                    drive = run_closed_loop_chunk
+                else:  # another kernel algorithm: its own loop's drivers
+                    from cueing.batch import kernel_loop, run_closed_loop_chunk as chunk_of
+
+                    P = np.stack([alg.compile_params(self.configs[i], dt_s) for i in idx])
+                    S, PS, Y = closed_loop_state(len(idx), plants[0].initial_state(), alg.state.size)
+                    drive = partial(chunk_of, loop=kernel_loop(alg))
+                self.groups.append((np.array(idx), P, PP, S, PS, Y, drive))
             for idx in by_host.values():
                 plants = [build_plant(self.configs[i].plant, dt_s) for i in idx]
-                group = HostGroup(host_loop(hosts[idx[0]]), [self.configs[i] for i in idx], dt_s,
+                group = HostGroup(host_loop(algorithms[idx[0]]), [self.configs[i] for i in idx], dt_s,
                                   np.stack([p.params for p in plants]), plants[0].initial_state())
                 self.host_groups.append((np.array(idx), group))
         self.future = None  # aircraft inputs known ahead (from frame future_k0) for a host algorithm's preview
@@ -189,11 +208,11 @@ class Replay:
         else:
             fb = np.zeros((n, t, len(FEEDBACK_OUT)))
             u = _inputs_matrix(chunk, False)
-            for idx, PP, S, PS, Y in self.groups:
+            for idx, P, PP, S, PS, Y, drive in self.groups:
                 o = np.zeros((len(idx), t, N_OUTPUTS))
                 f = np.zeros((len(idx), t, len(FEEDBACK_OUT)))
                 m = self.metrics[idx]
-                run_closed_loop_chunk(self.P[idx], PP, S, PS, Y, u, o, f, m, self.k0)
+                drive(P, PP, S, PS, Y, u, o, f, m, self.k0)
                 out[idx], fb[idx], self.metrics[idx] = o, f, m
             for idx, group in self.host_groups:
                 o = np.zeros((len(idx), t, N_OUTPUTS))
@@ -253,3 +272,25 @@ def replay(history: FrameTable, configs: list[CueingConfig], plant: str | None =
         cols = {name: np.concatenate([p[i][name] for p in parts]) for name in run.columns}
         tables.append(FrameTable(cols, meta))
     return tables, run.summaries()
+
+
+def run_configs(configs: list[CueingConfig], dt_s: float, u: np.ndarray, PP: np.ndarray, PS0: np.ndarray,
+                out: np.ndarray, fb: np.ndarray) -> None:
+    """Configurations of one algorithm closed loop over aircraft inputs ``u`` (T, 5) from rest, their
+    plants' rows ``PP`` (one, or one per configuration) starting at ``PS0``: ``out`` (n, T, outputs) and
+    ``fb`` (n, T, plant outputs) written. The thesis core and other kernel algorithms run as one
+    lockstep batch, a host algorithm's configurations in a ``cueing.host.HostGroup`` (``u`` known
+    ahead: a preview sees it)."""
+    n = len(configs)
+    alg = None if configs[0].algorithm == THESIS_ALGORITHM else algorithm_of(configs[0])
+    if any(c.algorithm != configs[0].algorithm for c in configs):
+        raise FlightsimError("run_configs: the configurations must share one algorithm")
+    if isinstance(alg, HostAlgorithm):
+        HostGroup(host_loop(alg), configs, dt_s, np.broadcast_to(PP, (n, PP.shape[-1])).copy(), PS0).run(
+            u, out, fb, u, 0)
+        return
+    from cueing.batch import THESIS_LOOP, kernel_loop, run_closed_loop
+
+    make_row = compile_params if alg is None else alg.compile_params
+    run_closed_loop(np.stack([make_row(c, dt_s) for c in configs]), PP, PS0, u, out, fb, np.zeros((n, N_METRICS)),
+                    THESIS_LOOP if alg is None else kernel_loop(alg))

@@ -1,11 +1,18 @@
 """A host algorithm (``cueing.systems.HostAlgorithm``: one configuration at a time, on the host)
 runs through the same loop as a kernel algorithm: the pure gain of tests/test_systems.py written
 as a host algorithm gives, over the fc1 history with the motion base, bit for bit the commands,
-sensors and fidelity sums of its kernel form, and a chunked run equals a whole one."""
+sensors and fidelity sums of its kernel form, and a chunked run equals a whole one.
+
+A configuration selects its algorithm by name (``algorithm = "..."``): the thesis core wrapped as a
+host algorithm, and its kernels registered under a second name (drivers of their own loop), replay,
+sweep and fly bit for bit as the thesis core does."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
+import pytest
 
 from cueing.constants import G_FPS2
 from cueing.host import HostGroup
@@ -105,15 +112,18 @@ class _ThesisOnHost:
 THESIS_ON_HOST = register(HostAlgorithm("thesis-on-host", THESIS.params, THESIS.inputs, THESIS.outputs,
                                         {k: THESIS.bases[k] for k in ("params", "inputs", "outputs")},
                                         make=_ThesisOnHost))
+# the thesis core's kernels registered under another name: a kernel algorithm other than the thesis core,
+# selected by configuration, runs on drivers of its own loop (compiled apart)
+THESIS_COPY = register(dataclasses.replace(THESIS, name="thesis-copy"))
+SECOND = ("thesis-on-host", "thesis-copy")
 
 
-def _on_host(cfg):
-    import dataclasses
-
-    return dataclasses.replace(cfg, algorithm="thesis-on-host", name=cfg.name + "@host")
+def _as(cfg, algorithm):
+    return dataclasses.replace(cfg, algorithm=algorithm, name=f"{cfg.name}@{algorithm}")
 
 
-def test_replay_and_sweep_of_a_host_algorithm_equal_the_kernel_core_bit_for_bit(tmp_path):
+@pytest.mark.parametrize("algorithm", SECOND)
+def test_replay_and_sweep_of_a_selected_algorithm_equal_the_thesis_core_bit_for_bit(tmp_path, algorithm):
     from cueing.presets import load_config
     from flightsim.configio import to_toml
     from flightsim.replay import replay
@@ -122,7 +132,7 @@ def test_replay_and_sweep_of_a_host_algorithm_equal_the_kernel_core_bit_for_bit(
 
     history = read_history(FC1)
     cfgs = [load_config("fc1/af1-1"), load_config("fc1/cw-1"), load_config("final")]
-    tables, sums = replay(history, cfgs + [_on_host(c) for c in cfgs], chunk_frames=1000)
+    tables, sums = replay(history, cfgs + [_as(c, algorithm) for c in cfgs], chunk_frames=1000)
     for i in range(len(cfgs)):
         a, b = tables[i], tables[i + len(cfgs)]
         for name in a.names:
@@ -140,7 +150,7 @@ def test_replay_and_sweep_of_a_host_algorithm_equal_the_kernel_core_bit_for_bit(
     files = []
     for n in ("fc1/af1-1", "fc1/cw-1"):
         files.append(tmp_path / f"{n.replace('/', '-')}.toml")
-        files[-1].write_text(to_toml(_on_host(load_config(n))))
+        files[-1].write_text(to_toml(_as(load_config(n), algorithm)))
     host = run([str(f) for f in files])
     for k, h in zip(kernel, host):
         assert not k.error and not h.error, (k.error, h.error)
@@ -149,7 +159,8 @@ def test_replay_and_sweep_of_a_host_algorithm_equal_the_kernel_core_bit_for_bit(
 
 
 
-def test_a_flight_of_the_host_core_equals_the_kernel_core_bit_for_bit():
+@pytest.mark.parametrize("algorithm", SECOND)
+def test_a_flight_of_a_selected_algorithm_equals_the_thesis_core_bit_for_bit(algorithm):
     from cueing.presets import load_config
     from flightsim.fly.loop import Flight
     from flightsim.fly.scenario import load_scenario
@@ -157,7 +168,7 @@ def test_a_flight_of_the_host_core_equals_the_kernel_core_bit_for_bit():
     sc = load_scenario("fc1", {"duration_s": 6.0, "settle_s": 2.0})
     cfg = load_config(sc.cueing.config)
     runs = []
-    for c in (cfg, _on_host(cfg)):
+    for c in (cfg, _as(cfg, algorithm)):
         blocks = []
         rec = Flight(sc, [c]).run(observers=[lambda b: blocks.append((b.cueing.copy(), b.plant.copy()))])
         runs.append((np.concatenate([b[0] for b in blocks], axis=1), np.concatenate([b[1] for b in blocks], axis=1),

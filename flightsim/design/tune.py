@@ -5,7 +5,7 @@ constraints on others, over bounded parameters of the heave channel, with
 ``scipy.optimize.differential_evolution``: a global, derivative-free search
 (the metrics of a closed-loop run with clamps are not smooth in the
 parameters), whose whole population each generation runs as one lockstep
-batch of the core (``vectorized=True``: ``cueing.batch.run_closed_loop`` with
+batch of the core (``vectorized=True``: ``flightsim.replay.run_configs`` with
 one row per candidate). Parameters are searched on log10 scales (gains and
 time constants span decades). A candidate that breaks a constraint scores
 ``INFEASIBLE`` plus its violation, so any feasible candidate beats every
@@ -158,25 +158,15 @@ class Evaluator:
 
     def metrics(self, rows: np.ndarray) -> dict:
         """run_metrics of every candidate row (one lockstep closed-loop batch)."""
-        from cueing.batch import run_closed_loop
-        from cueing.core import compile_params
-        from cueing.host import HostGroup, host_algorithm, host_loop
-        from cueing.layout import N_METRICS, N_OUTPUTS, OUTPUT_NAMES
+        from cueing.layout import N_OUTPUTS, OUTPUT_NAMES
         from flightsim.fidelity.metrics import Limits, run_metrics
-        from flightsim.replay import FEEDBACK_OUT
+        from flightsim.replay import FEEDBACK_OUT, run_configs
 
         cfgs = [self.config(r) for r in rows]
         n, t = len(cfgs), self.u.shape[0]
         out = np.zeros((n, t, N_OUTPUTS))
         fb = np.zeros((n, t, len(FEEDBACK_OUT)))
-        host = host_algorithm(cfgs[0])
-        if host is None:
-            P = np.stack([compile_params(c, self.dt_s) for c in cfgs])
-            run_closed_loop(P, self.plant.params[None, :], self.plant.initial_state(), self.u, out, fb,
-                            np.zeros((n, N_METRICS)))
-        else:  # one candidate at a time on the host (cueing.host), the history known ahead (a preview sees it)
-            HostGroup(host_loop(host), cfgs, self.dt_s, np.tile(self.plant.params, (n, 1)),
-                      self.plant.initial_state()).run(self.u, out, fb, self.u, 0)
+        run_configs(cfgs, self.dt_s, self.u, self.plant.params[None, :], self.plant.initial_state(), out, fb)
         table = {"az_fps2": self.az}
         table.update({name: out[:, :, c].T for c, name in enumerate(OUTPUT_NAMES)})
         table.update({name: fb[:, :, c].T for c, name in enumerate(FEEDBACK_OUT)})

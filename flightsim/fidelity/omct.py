@@ -12,7 +12,7 @@ the pilot. The base has no pitch-rate or yaw-rate input, so the pitch and yaw
 tests do not apply.
 
 Measurement: the configuration and plant run closed loop at 60 Hz
-(``cueing.batch.run_closed_loop``) on trimmed level flight plus the sine,
+(``flightsim.replay.run_configs``) on trimmed level flight plus the sine,
 which starts at ``SINE_START_S`` (after the accelerometer calibration); after
 the transient (``settle_s``) the input and the response are each fitted over
 whole periods by least squares with a cos wt + b sin wt + c + d t (a
@@ -127,14 +127,11 @@ def quiet(cfg: CueingConfig) -> CueingConfig:
 
 def _run(cfg: CueingConfig, test: OmctTest, omega_rad_s: float, qbar_psf: float, dt_s: float):
     """Closed-loop run of one sine; returns (input signal, cab response signal) over the fitted window."""
-    from cueing.batch import run_closed_loop
-    from cueing.core import compile_params
-    from cueing.host import HostGroup, host_algorithm, host_loop
-    from cueing.layout import N_METRICS, N_OUTPUTS, OUTPUT_NAMES
+    from cueing.layout import N_OUTPUTS, OUTPUT_NAMES
     from cueing.plant import build_plant
     from maneuvers.frames import INPUT_COLUMNS
     from flightsim.fidelity.metrics import Limits, limit_time_frac
-    from flightsim.replay import FEEDBACK_OUT
+    from flightsim.replay import FEEDBACK_OUT, run_configs
 
     k0 = int(round(SINE_START_S / dt_s))
     k1 = k0 + int(round((fade_s(omega_rad_s) + settle_s(omega_rad_s)) / dt_s))
@@ -150,12 +147,7 @@ def _run(cfg: CueingConfig, test: OmctTest, omega_rad_s: float, qbar_psf: float,
     plant = build_plant(cfg.plant, dt_s)
     out = np.zeros((1, n, N_OUTPUTS))
     fb = np.zeros((1, n, len(FEEDBACK_OUT)))
-    host = host_algorithm(cfg)
-    if host is None:
-        run_closed_loop(compile_params(cfg, dt_s)[None, :], plant.params[None, :], plant.initial_state(), u, out, fb,
-                        np.zeros((1, N_METRICS)))
-    else:  # a host algorithm (the MPC): the test's input is known ahead, as a replay's (a preview sees it)
-        HostGroup(host_loop(host), [cfg], dt_s, plant.params[None, :], plant.initial_state()).run(u, out, fb, u, 0)
+    run_configs([cfg], dt_s, u, plant.params[None, :], plant.initial_state(), out, fb)  # u known: a preview sees it
     y = {name: fb[0, k1:, c] for c, name in enumerate(FEEDBACK_OUT)}
     cols = {name: out[0, k1:, c] for c, name in enumerate(OUTPUT_NAMES)}
     cols.update(y)

@@ -34,6 +34,7 @@ import math
 import struct
 import time
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
@@ -41,8 +42,10 @@ from cueing.aot import closed_loop_state, run_closed_loop_chunk
 from cueing.config import CueingConfig
 from cueing.constants import G_FPS2
 from cueing.core import compile_params
-from cueing.host import HostGroup, host_algorithm, host_loop
-from cueing.layout import COMMANDS, INTERNALS, METRIC_NAMES, N_METRICS, N_OUTPUTS, OUTPUT_NAMES
+from cueing.config import THESIS_ALGORITHM
+from cueing.host import HostGroup, host_loop
+from cueing.systems import Algorithm, HostAlgorithm, algorithm_of
+from cueing.layout import COMMANDS, INTERNALS, METRIC_NAMES, N_METRICS, N_OUTPUTS, N_STATE, OUTPUT_NAMES
 from cueing.plant import N_OUT as N_PLANT_OUT
 from cueing.plant import build_plant
 from flightsim.interrupts import held
@@ -331,21 +334,29 @@ class Flight:
                                     self.rx_trim.alpha_deg)
         # cueing core and plants, one row per configuration
         self.configs = configs
-        self.P = np.stack([compile_params(c, self.dt_s) for c in configs])
+        if len({c.algorithm for c in configs}) > 1:
+            raise FlightsimError("configurations flown together must share one algorithm (got "
+                                 f"{', '.join(sorted({c.algorithm for c in configs}))})")
+        # the thesis core is reached without a look-up (cueing.host.host_algorithm), another by its name
+        alg = None if configs[0].algorithm == THESIS_ALGORITHM else algorithm_of(configs[0])
+        self._chunk = run_closed_loop_chunk  # the kernel algorithm's chunk driver
+        if isinstance(alg, Algorithm):
+            from cueing.batch import kernel_loop, run_closed_loop_chunk as chunk_of
+
+            self._chunk = partial(chunk_of, loop=kernel_loop(alg))
+        make_row = alg.compile_params if isinstance(alg, Algorithm) else compile_params
+        self.P = np.stack([make_row(c, self.dt_s) for c in configs])
         plants = [build_plant(c.plant, self.dt_s) for c in configs]
         self.PP = np.stack([p.params for p in plants])
         models = {c.plant.model for c in configs}
         if len(models) > 1:
             raise FlightsimError("configurations flown together must share one plant model "
                                  f"(got {', '.join(sorted(models))})")
-        self.S, self.PS, self.Y = closed_loop_state(len(configs), plants[0].initial_state())
+        self.S, self.PS, self.Y = closed_loop_state(len(configs), plants[0].initial_state(),
+                                                    alg.state.size if isinstance(alg, Algorithm) else N_STATE)
         # a host algorithm (cueing.host: the MPC) flies its configurations through its own group
-        hosts = [host_algorithm(c) for c in configs]
-        if len({h.name if h else None for h in hosts}) > 1:
-            raise FlightsimError("configurations flown together must share one algorithm (got "
-                                 f"{', '.join(sorted({c.algorithm for c in configs}))})")
-        self.host = (HostGroup(host_loop(hosts[0]), configs, self.dt_s, self.PP, plants[0].initial_state())
-                     if hosts[0] else None)
+        self.host = (HostGroup(host_loop(alg), configs, self.dt_s, self.PP, plants[0].initial_state())
+                     if isinstance(alg, HostAlgorithm) else None)
         self._warm_up()
         self.tk_ahead = ahead(self.tk, TANKER_READS)
 
@@ -354,9 +365,8 @@ class Flight:
         S, PS, Y = (a.copy() for a in (self.S, self.PS, self.Y))
         nc = len(self.configs)
         if self.host is None:
-            run_closed_loop_chunk(self.P, self.PP, S, PS, Y, np.zeros((1, len(PILOT_STATION))),
-                                  np.zeros((nc, 1, N_OUTPUTS)), np.zeros((nc, 1, N_PLANT_OUT)), np.zeros((nc, N_METRICS)),
-                                  0)
+            self._chunk(self.P, self.PP, S, PS, Y, np.zeros((1, len(PILOT_STATION))), np.zeros((nc, 1, N_OUTPUTS)),
+                        np.zeros((nc, 1, N_PLANT_OUT)), np.zeros((nc, N_METRICS)), 0)
         else:
             scratch = HostGroup(self.host.loop, self.configs, self.dt_s, self.PP, PS[0])
             scratch.run(self._trim_inputs()[None, :])
@@ -436,7 +446,7 @@ class Flight:
         at_rx, i_tk = 8 * int(lay[W_X, 0]), int(lay[W_X, 0]) + len(RECEIVER_READS)
         w_tk = wv[i_tk:i_tk + len(TANKER_READS)]
         cue_every = 1 if realtime or telemetry is not None or plant_step is not None else B
-        step = run_closed_loop_chunk if plant_step is None else plant_step
+        step = self._chunk if plant_step is None else plant_step
         if self.host is not None and plant_step is None:  # (a networked base cues a host algorithm itself)
             step = self._host_step
             for inst in self.host.instances:

@@ -92,7 +92,8 @@ REST_DPS = 0.01             # ... and every cab rate within this
 SETTLE_MAX_S = 5.0          # after the fade, wait at most this long for rest
 POLL_MAX_DATAGRAMS = 256    # datagrams the base handles between its clock's duties
 NETWORKED_BASE = register(HostPlant(
-    "networked-base", ("theta_cmd_deg", "phi_cmd_deg", "psi_cmd_deg", "pitch_cmd_v", "roll_cmd_v", "yaw_cmd_v", "fault"),
+    "networked-base",
+    ("theta_cmd_deg", "phi_cmd_deg", "psi_cmd_deg", "pitch_cmd_v", "roll_cmd_v", "yaw_cmd_v", "fault"),
     PLANT_OUTPUTS, MOTION_BASE.outputs_base))
 """A base across the network (``NetworkedPlant``): its outputs the motion base's (the cab's a_z from the
 accelerometer: a remote base reports no truth)."""

@@ -131,8 +131,10 @@ def with_settings(obj, settings: list[tuple[list[str], object]]):
 
 
 def _configs(task: Task):
+    from cueing.config import THESIS_ALGORITHM
     from cueing.errors import CueingError
     from cueing.presets import load_config
+    from cueing.systems import algorithm_of
     from flightsim.replay import with_plant
 
     good, failed, bases = [], [], {}
@@ -141,6 +143,8 @@ def _configs(task: Task):
             if c.config not in bases:
                 bases[c.config] = with_plant(load_config(c.config, task.settings), task.plant, None)
             cfg = with_settings(bases[c.config], [(name.split("."), value) for name, value in c.grid])
+            if cfg.algorithm != THESIS_ALGORITHM:
+                algorithm_of(cfg)  # an algorithm no configuration may name fails its case alone
             good.append((c, cfg))
         except CueingError as exc:
             failed.append(CaseResult(c.index, {}, _one_line(exc)))
@@ -153,20 +157,24 @@ def algorithm_label(cfg) -> str:
 
 
 def _run(task: Task):
+    from cueing.batch import kernel_loop
+    from cueing.config import THESIS_ALGORITHM
     from cueing.core import compile_params
-    from cueing.host import HostGroup, host_algorithm, host_loop
+    from cueing.host import HostGroup, host_loop
     from cueing.plant import build_plant
+    from cueing.systems import HostAlgorithm, algorithm_of
     from flightsim.fidelity.metrics import Limits
 
     good, results = _configs(task)
     if not good:
         return results, {}
     u, dt_s = task.inputs, task.dt_s
-    by_model: dict[tuple, list] = {}  # (host algorithm or None, plant model) -> cases
+    by_model: dict[tuple, list] = {}  # (algorithm, None for the thesis core; plant model) -> cases
     for c, cfg in good:
-        by_model.setdefault((host_algorithm(cfg), cfg.plant.model), []).append((c, cfg))
+        alg = None if cfg.algorithm == THESIS_ALGORITHM else algorithm_of(cfg)
+        by_model.setdefault((alg, cfg.plant.model), []).append((c, cfg))
     plots = {}
-    for (host, _), group in by_model.items():
+    for (alg, _), group in by_model.items():
         cfgs = [cfg for _, cfg in group]
         built = {}  # one discretisation per distinct plant configuration (each costs tens of ms)
         for cfg in cfgs:
@@ -175,12 +183,14 @@ def _run(task: Task):
         first = built[cfgs[0].plant]
         limits = Limits.from_configs(cfgs)
         parallel = False if task.serial_kernel else None
-        if host is None:
-            P = np.stack([compile_params(cfg, dt_s) for cfg in cfgs])
+        if not isinstance(alg, HostAlgorithm):
+            P = np.stack([(compile_params if alg is None else alg.compile_params)(cfg, dt_s) for cfg in cfgs])
             PP = first.params[None, :] if len(built) == 1 else np.stack([built[cfg.plant].params for cfg in cfgs])
-            values, tr = run_block(P, PP, first.initial_state(), u, dt_s, task.metrics, limits, task.plots, parallel)
+            loop = {} if alg is None else {"loop": kernel_loop(alg)}
+            values, tr = run_block(P, PP, first.initial_state(), u, dt_s, task.metrics, limits, task.plots, parallel,
+                                   **loop)
         else:
-            group_run = HostGroup(host_loop(host), cfgs, dt_s, np.stack([built[cfg.plant].params for cfg in cfgs]),
+            group_run = HostGroup(host_loop(alg), cfgs, dt_s, np.stack([built[cfg.plant].params for cfg in cfgs]),
                                   first.initial_state())
             values, tr = run_host_block(group_run, u, dt_s, task.metrics, limits, task.plots, parallel)
         cols = {m: values[m].tolist() for m in task.metrics}  # Python floats and str, each column at once
@@ -218,11 +228,14 @@ def free_buffers() -> None:
 
 
 def run_block(P, PP, PS0, inputs: dict, dt_s: float, metrics, limits, want_traces: bool = False,
-              parallel: bool | None = None):
+              parallel: bool | None = None, loop=None):
     """Closed-loop run of the rows of P over ``inputs``: each row's ``metrics`` (``limits``: the rows'
     ``flightsim.fidelity.metrics.Limits``), and with ``want_traces`` the series the time-history plots draw;
-    ``parallel`` as ``cueing.batch.run_closed_loop_recording``'s (the metrics' too)."""
-    from cueing.batch import record_offsets, run_closed_loop_recording
+    ``parallel`` as ``cueing.batch.run_closed_loop_recording``'s (the metrics' too); ``loop``: a kernel
+    algorithm's (``cueing.batch.kernel_loop``; default the thesis core's)."""
+    from cueing.batch import THESIS_LOOP, record_offsets, run_closed_loop_recording
+
+    loop = loop or THESIS_LOOP
     from cueing.layout import OUTPUT_NAMES
     from flightsim.fidelity.metrics import limit_bounds
     from flightsim.replay import FEEDBACK_OUT
@@ -233,7 +246,7 @@ def run_block(P, PP, PS0, inputs: dict, dt_s: float, metrics, limits, want_trace
     for c, name in enumerate(INPUT_COLUMNS[1:]):
         u[:, c] = inputs[name]
     core, plant = recorded_columns()
-    out_at, fb_at = record_offsets(core, [FEEDBACK_OUT.index(c) for c in plant])
+    out_at, fb_at = record_offsets(core, [FEEDBACK_OUT.index(c) for c in plant], loop)
     buf = _record_buffer(((len(core) + len(plant)), n, T))
     out, fb = buf[:len(core)], buf[len(core):]
     # the clamp and stop columns are counted, not recorded: the core's bounds first, then the plant's
@@ -241,11 +254,11 @@ def run_block(P, PP, PS0, inputs: dict, dt_s: float, metrics, limits, want_trace
     on_core = [q for q, c in enumerate(bounded) if c in OUTPUT_NAMES]
     on_plant = [q for q, c in enumerate(bounded) if c not in OUTPUT_NAMES]
     lim_out_at, lim_fb_at = record_offsets([bounded[q] for q in on_core],
-                                           [FEEDBACK_OUT.index(bounded[q]) for q in on_plant])
+                                           [FEEDBACK_OUT.index(bounded[q]) for q in on_plant], loop)
     frames_at_limit = np.empty(n)
     run_closed_loop_recording(P, PP, PS0, u, out_at, out, fb_at, fb, parallel,
                               bounds=(lim_out_at, lim_fb_at, lo[on_core + on_plant], hi[on_core + on_plant],
-                                      frames_at_limit))
+                                      frames_at_limit), loop=loop)
     # (frames, configs) views whose transposes are each configuration's contiguous series
     table = {name: np.asarray(inputs[name]) for name in INPUT_COLUMNS}
     table.update({name: out[j].T for j, name in enumerate(core)})

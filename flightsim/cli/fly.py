@@ -49,6 +49,18 @@ def fly_cmd(
     key_file: Annotated[Optional[str], typer.Option(
         metavar="PATH", help="Sign the --platform link with this key (the base's; mode 0600); its "
                              "signing floor is kept beside it in PATH.client-floor.")] = None,
+    # a person in the loop (flightsim.pilot)
+    pilot: Annotated[str, typer.Option(
+        help="Who flies: scripted, stick (a game controller; implies --realtime) or keys (the keyboard, in the "
+             "director window).")] = "scripted",
+    stick_config: Annotated[Optional[Path], typer.Option(
+        metavar="PATH", help="--pilot stick's axes, dead bands, inversion ('flightsim calibrate' writes it). "
+                             "[default: ~/.config/flightsim/stick.toml if there, else built-in]")] = None,
+    director: Annotated[Optional[bool], typer.Option(
+        "--director/--no-director", help="The flight-director window. [default: on for a person]")] = None,
+    visual: Annotated[Optional[str], typer.Option(
+        metavar="fgfs:udpout:HOST:PORT", help="The out-the-window view: JSBSim's FlightGear native-FDM output "
+                                              "to FlightGear at HOST:PORT.")] = None,
 ) -> None:
     """Fly the thesis's tanker-formation task (Section 5.3.2) with the cueing core and motion base in the loop."""
     if mavlink is not None or platform is not None:
@@ -114,16 +126,30 @@ def fly_cmd(
 
     from flightsim.interrupts import Stopped
     from flightsim.fly.loop import Flight
-    flight = Flight(sc, cfgs)
+    from flightsim.pilot.session import PilotSession
+
+    session = PilotSession(pilot, stick_config, director, visual)    # --pilot, --director, --visual
+    realtime = realtime or session.realtime
+    try:
+        flight = Flight(sc, cfgs, visual=session.visual)
+    except BaseException:
+        session.close()
+        raise
     if not sc.tanker.refuel and sc.duration_s > (endurance := flight.endurance_s()):
         raise FlightsimError(f"duration_s: {sc.duration_s:g} s is beyond the receiver's fuel (it lasts at most "
                              f"{endurance:.0f} s, at its trimmed fuel flow); set [tanker] refuel = true or fly shorter")
     platform_link = {"timeout_s": platform_timeout_s, "wait_s": platform_wait_s, "key": platform_key,
                      "floor": platform_floor}
-    links, hooks = _links(flight, mavlink, mavlink_rate_hz, platform, platform_link, realtime)
     try:
+        links, hooks = _links(flight, mavlink, mavlink_rate_hz, platform, platform_link, realtime)
+    except BaseException:
+        session.close()
+        raise
+    try:
+        hooks["hands"] = session.make_hands(flight)
         rec, written = _fly(flight, paths, realtime, quiet or as_json, (KeyboardInterrupt, Stopped), **hooks)
     finally:
+        session.close()
         for link in links.values():
             link.close()
     from flightsim.fly.summary import summarize
@@ -133,6 +159,8 @@ def fly_cmd(
         summary["telemetry"] = {"url": mavlink, "rate_hz": tel.rate_hz, "frames_sent": tel.sent}
     if "platform" in links:
         summary["platform"] = {"url": platform, **links["platform"].report.as_dict(flight.dt_s)}
+    if (hands := session.report()) is not None:
+        summary["pilot"] = hands
     if realtime:
         summary["realtime"] = {"overruns": rec.overruns, "jitter_ms_rms": rec.jitter_ms}
     summary["wall_s"] = rec.wall_s
@@ -260,6 +288,10 @@ def _print_summary(s: dict) -> None:
     if "realtime" in s:
         r = s["realtime"]
         con.print(f"realtime: {r['overruns']} frame overruns, start-time jitter {r['jitter_ms_rms']:.2f} ms RMS")
+    if "pilot" in s:
+        p = s["pilot"]
+        lost = "" if p["lost_at_s"] is None else f"; lost at {p['lost_at_s']:.2f} s, its last input held"
+        con.print(f"pilot: {p['kind']} ({p['device']}){lost}")
     if "telemetry" in s:
         t = s["telemetry"]
         con.print(f"telemetry: {t['frames_sent']} frames to {t['url']} at {t['rate_hz']:g} Hz")

@@ -71,13 +71,22 @@ N_GEO = len(GEO_NAMES)
 FS_NAMES = ("pitch_stick", "roll_stick", "throttle", "err_max_ft", "inside", "captured")
 STICK_P, STICK_R, THR, ERR, INSIDE, CAPTURED = range(len(FS_NAMES))
 N_FS = len(FS_NAMES)
+# a person's hands (flightsim.pilot): with ``on`` set they replace the scripted pilot's stick and throttle
+# after the settle; with ``lost`` set (the device is gone) the cueing core gets QBAR_NO_PILOT_PSF for q-bar
+HAND_NAMES = ("on", "pitch_stick", "roll_stick", "throttle", "lost")
+HAND_ON, HAND_PITCH, HAND_ROLL, HAND_THR, HAND_LOST = range(len(HAND_NAMES))
+N_HAND = len(HAND_NAMES)
+QBAR_NO_PILOT_PSF = -1.0
+"""Below any dynamic pressure (the envelope's q-bar range starts at 0): the core holds its last good input,
+latches its fault after ``safety.hold_timeout_s`` and fades every axis to neutral; being finite, it is recorded
+and a replay fades the same."""
 # statuses
 FLYING, NOT_FINITE, GROUND, DEPARTED, NO_FUEL, LOST_FORMATION, NO_RENDEZVOUS = range(7)
 
 
 # the parts of the flat buffer frame() runs on, in order
-W_NAMES = ("x", "geo", "fs", "g", "opp", "ops", "buf", "noise", "t_s", "u", "rows")
-W_X, W_GEO, W_FS, W_G, W_OPP, W_OPS, W_BUF, W_NOISE, W_T, W_U, W_ROWS = range(len(W_NAMES))
+W_NAMES = ("x", "geo", "fs", "g", "opp", "ops", "buf", "noise", "t_s", "u", "rows", "hand")
+W_X, W_GEO, W_FS, W_G, W_OPP, W_OPS, W_BUF, W_NOISE, W_T, W_U, W_ROWS, W_HAND = range(len(W_NAMES))
 
 
 def work_buffer(parts: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
@@ -109,7 +118,7 @@ def _mat(w, lay, i):
 
 
 @nb.njit(**KERNEL)
-def frame_step(x, geo, g, opp, ops, buf, noise, fs, k, u, rows, j):
+def frame_step(x, geo, g, opp, ops, buf, noise, fs, k, u, rows, j, hand):
     """Frame ``k``: checks, pilot, the cueing inputs ``u[j]`` (5) and the recorded ``rows[j]``
     (its slots ``flightsim.fly._rows``, from the table ``flightsim.fly.rows``); returns the status
     (``FLYING`` = 0 to go on)."""
@@ -147,8 +156,11 @@ def frame_step(x, geo, g, opp, ops, buf, noise, fs, k, u, rows, j):
         sp, sr, thr = 0.0, 0.0, geo[THR_TRIM]
     else:
         sp, sr, thr = pilot_step(g, opp, ops, buf, noise, dx, dy, dz, vx, vy, x[T_HDOT], vt, alpha, th_deg, ph_deg)
+        if hand[HAND_ON] > 0.5:         # a person flies; the scripted pilot's guidance stays recorded
+            sp, sr, thr = hand[HAND_PITCH], hand[HAND_ROLL], hand[HAND_THR]
     fs[STICK_P], fs[STICK_R], fs[THR] = sp, sr, thr
-    u[j, 0], u[j, 1], u[j, 2], u[j, 3], u[j, 4] = x[AX], x[AY], x[AZ], x[P] * RAD2DEG, x[QBAR]
+    u[j, 0], u[j, 1], u[j, 2], u[j, 3] = x[AX], x[AY], x[AZ], x[P] * RAD2DEG
+    u[j, 4] = QBAR_NO_PILOT_PSF if hand[HAND_LOST] > 0.5 else x[QBAR]
     # the recorded row, each value into its slot (flightsim.fly.rows)
     rows[j, AC_LAT_DEG], rows[j, AC_LON_DEG], rows[j, AC_ALT_FT] = x[LAT] * RAD2DEG, x[LON] * RAD2DEG, x[H]
     rows[j, AC_PHI_DEG], rows[j, AC_THETA_DEG], rows[j, AC_PSI_DEG] = ph_deg, th_deg, x[PSI] * RAD2DEG
@@ -175,4 +187,4 @@ def frame(w, lay, k, j):
     _vec(w, lay, W_T)[j] = k * geo[DT]
     return frame_step(_vec(w, lay, W_X), geo, _vec(w, lay, W_G), _mat(w, lay, W_OPP), _mat(w, lay, W_OPS),
                       _mat(w, lay, W_BUF), _mat(w, lay, W_NOISE), _vec(w, lay, W_FS), k, _mat(w, lay, W_U),
-                      _mat(w, lay, W_ROWS), j)
+                      _mat(w, lay, W_ROWS), j, _vec(w, lay, W_HAND))

@@ -47,7 +47,7 @@ from flightsim.interrupts import held
 from flightsim.errors import FlightsimError
 from flightsim.aero.fdm import FDM, KTS_TO_FPS
 from flightsim.fly.frame import (CAPTURE, DEPARTED, DT, ERR, FUEL_RESERVE_LBS, GROUND, H0, INSIDE, LAT0,
-                                 LON0, LOST, LOST_FORMATION, N_FS, N_GEO, N_X, NO_FUEL, NO_RENDEZVOUS, NOT_FINITE, OFF_X,
+                                 LON0, LOST, LOST_FORMATION, N_FS, N_GEO, N_HAND, N_X, NO_FUEL, NO_RENDEZVOUS, NOT_FINITE, OFF_X,
                                  OFF_Y, OFF_Z, PHI, R_M, R_N_COS, RENDEZVOUS_MAX, SETTLE, STICK_P, STICK_R, THR,
                                  THR_TRIM, W_FS, W_X, X_NAMES, frame, work_buffer)
 from flightsim.fly._rows import FE_DX_FT, FE_DY_FT, FE_DZ_FT, FE_IN_FORMATION, N_ROW, PC_PITCH_STICK
@@ -300,7 +300,8 @@ class Flight:
     (their plants included); the first is the one the summary reports.
     """
 
-    def __init__(self, sc: Scenario, configs: list[CueingConfig]) -> None:
+    def __init__(self, sc: Scenario, configs: list[CueingConfig], visual=None) -> None:
+        """``visual(fdm)``, if given, sets up the receiver's JSBSim before its trim (``flightsim.aero.visual``)."""
         if not configs:
             raise FlightsimError("no cueing configuration to fly")
         self.sc = sc
@@ -314,6 +315,8 @@ class Flight:
         if rc.heading_deg:
             raise FlightsimError("receiver.heading_deg: only 0 (north) is supported")
         self.rx = FDM(rc.aircraft, r.fdm_hz)
+        if visual is not None:
+            visual(self.rx)
         self.rx_trim = self.rx.trim(rc.ktas, rc.alt_ft, lat_deg=sc.lat_deg)
         self.n_tanks = 0
         while self.rx.has(f"propulsion/tank[{self.n_tanks}]/contents-lbs"):
@@ -348,7 +351,7 @@ class Flight:
                               np.zeros((nc, 1, N_OUTPUTS)), np.zeros((nc, 1, N_PLANT_OUT)), np.zeros((nc, N_METRICS)), 0)
         p = self.pilot
         w, lay, _ = work_buffer([np.zeros(N_X), np.zeros(N_GEO), np.zeros(N_FS), p.g, p.opp, p.ops, p.buf, p.noise,
-                                 np.zeros(1), np.zeros((1, len(PILOT_STATION))), np.zeros((1, N_ROW))])
+                                 np.zeros(1), np.zeros((1, len(PILOT_STATION))), np.zeros((1, N_ROW)), np.zeros(N_HAND)])
         frame(w, lay, 0, 0)
 
     def endurance_s(self) -> float:
@@ -363,7 +366,7 @@ class Flight:
 
     def run(self, observers=(), progress=None, realtime: bool = False,
             interrupts: tuple[type[BaseException], ...] = (KeyboardInterrupt,),
-            telemetry=None, plant_step=None) -> FlightRecord:
+            telemetry=None, plant_step=None, hands=None) -> FlightRecord:
         """Fly the scenario; every block of frames goes to each of ``observers`` (callables
         taking a :class:`Block`), then to the returned record. ``progress(k, n)`` is called
         every second of flight time.
@@ -372,6 +375,10 @@ class Flight:
         ``telemetry.every``-th frame's values (configuration 0's outputs); ``plant_step``
         replaces ``run_closed_loop_chunk`` (same arguments, one frame a call: a networked
         base). Either makes the core run every frame.
+
+        ``hands`` (a person flying, ``flightsim.pilot``): ``hands.start(hand, rows)`` gets the frame
+        kernel's hand slots (``flightsim.fly.frame.HAND_NAMES``) and the block's rows once, then
+        ``hands(k, j)`` runs before each frame's kernel (frame ``k``, row ``j`` of the block).
 
         An exception of ``interrupts`` (Ctrl-C; the CLI adds its SIGTERM exception) ends the
         flight after the last whole frame: the frames flown go to the observers as for any
@@ -401,9 +408,11 @@ class Flight:
         # the block: preallocated rows the frames fill; the cueing core runs every cue_every frames.
         # Everything the frame kernel touches lives in one flat buffer w (the pilot's state too).
         B = BLOCK_FRAMES
-        w, lay, (x, geo, fs, pilot.g, pilot.opp, pilot.ops, pilot.buf, pilot.noise, t_b, U, rows) = work_buffer(
+        w, lay, (x, geo, fs, pilot.g, pilot.opp, pilot.ops, pilot.buf, pilot.noise, t_b, U, rows, hand) = work_buffer(
             [np.zeros(N_X), geo, np.zeros(N_FS), pilot.g, pilot.opp, pilot.ops, pilot.buf, pilot.noise, np.zeros(B),
-             np.zeros((B, len(PILOT_STATION))), np.zeros((B, N_ROW))])
+             np.zeros((B, len(PILOT_STATION))), np.zeros((B, N_ROW)), np.zeros(N_HAND)])
+        if hands is not None:
+            hands.start(hand, rows)
         wv = memoryview(w)                      # the controls read back as floats
         i_sp, i_sr, i_thr, i_inside = (int(lay[W_FS, 0]) + i for i in (STICK_P, STICK_R, THR, INSIDE))
         pack_rx = struct.Struct(f"{len(RECEIVER_READS)}d").pack_into
@@ -470,6 +479,8 @@ class Flight:
                         # an overrun: count it and re-anchor the schedule (a simulator drops the deficit)
                         rec.overruns += 1
                         t_wall0 += late
+                if hands is not None:
+                    hands(k, j)
                 # --- both aircraft at t_k (the tanker's as of its last step); the frame's checks, pilot and row
                 pack_rx(w, at_rx, g_lat(), g_lon(), g_h(), g_phi(), g_th(), g_psi(), g_alpha(), g_beta(), g_vt(),
                         g_vc(), g_mach(), g_nz(), g_hdot(), g_q(), g_r(), g_vn(), g_ve(), g_hagl(), g_fuel(),

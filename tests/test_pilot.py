@@ -32,6 +32,14 @@ from flightsim.replay import replay
 from maneuvers.io import read_history
 
 DT = 1.0 / 60.0
+_POSTED = []
+
+
+def _post(ev):
+    """Post ``ev``, keeping it alive: pygame 2.6 frees a posted event's attributes with the Python object
+    (a KEYUP read back with another object's attributes, or none)."""
+    _POSTED.append(ev)
+    pygame.event.post(ev)
 
 
 @pytest.fixture(autouse=True)
@@ -89,21 +97,23 @@ def test_keys_move_the_stick_at_their_rate_and_it_centres_when_released():
     hand, rows = _hand()
     keys.start(hand, rows)
     rate, back = keys.cfg.keys.stick_rate_per_s, keys.cfg.keys.return_rate_per_s
-    pygame.event.post(pygame.event.Event(pygame.KEYDOWN, key=pygame.K_DOWN))   # pull
-    pygame.event.post(pygame.event.Event(pygame.KEYDOWN, key=pygame.K_PAGEUP))
+    _post(pygame.event.Event(pygame.KEYDOWN, key=pygame.K_DOWN))   # pull
+    _post(pygame.event.Event(pygame.KEYDOWN, key=pygame.K_PAGEUP))
     for k in range(12):
         keys(k, 0)
     assert hand[fr.HAND_PITCH] == pytest.approx(-12 * rate * DT) and hand[fr.HAND_ROLL] == 0.0
     assert hand[fr.HAND_THR] == pytest.approx(0.6 + 12 * keys.cfg.keys.throttle_rate_per_s * DT)
-    pygame.event.post(pygame.event.Event(pygame.KEYUP, key=pygame.K_DOWN))
-    pygame.event.post(pygame.event.Event(pygame.KEYUP, key=pygame.K_PAGEUP))
+    _post(pygame.event.Event(pygame.KEYUP, key=pygame.K_DOWN))
     keys(12, 0)
     assert hand[fr.HAND_PITCH] == pytest.approx(-12 * rate * DT + back * DT)
+    _post(pygame.event.Event(pygame.KEYUP, key=pygame.K_PAGEUP))
+    keys(13, 0)
     thr = hand[fr.HAND_THR]
-    for k in range(13, 60):
+    assert thr == pytest.approx(0.6 + 13 * keys.cfg.keys.throttle_rate_per_s * DT)
+    for k in range(14, 60):
         keys(k, 0)
     assert hand[fr.HAND_PITCH] == 0.0 and hand[fr.HAND_THR] == thr   # centred; the throttle stays
-    pygame.event.post(pygame.event.Event(pygame.QUIT))
+    _post(pygame.event.Event(pygame.QUIT))
     with pytest.raises(KeyboardInterrupt):                             # the window closed
         keys(60, 0)
 
@@ -119,7 +129,7 @@ class _Scripted:
 
     def __call__(self, k, j):
         for ev in self.events.get(k, ()):
-            pygame.event.post(ev)
+            _post(ev)
         self.stick(k, j)
 
 

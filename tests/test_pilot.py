@@ -9,6 +9,7 @@ import os
 import socket
 import subprocess
 import sys
+import threading
 
 os.environ["SDL_VIDEODRIVER"] = "dummy"       # before pygame starts
 os.environ["SDL_AUDIODRIVER"] = "dummy"
@@ -133,6 +134,21 @@ class _Scripted:
         self.stick(k, j)
 
 
+def _topics(path, *topics):
+    """The recording's messages of ``topics``, merged frame by frame: {field: array}."""
+    import json
+
+    from mcap.reader import make_reader
+
+    cols: dict = {}
+    with open(path, "rb") as f:
+        for _, channel, message in make_reader(f).iter_messages(topics=list(topics)):
+            for key, v in json.loads(message.data).items():
+                cols.setdefault((channel.topic, key), []).append(v)
+    out = {key: np.array(v) for (_, key), v in cols.items()}
+    return out
+
+
 def _axis(axis, value, joy=0):
     return pygame.event.Event(pygame.JOYAXISMOTION, instance_id=joy, joy=joy, axis=axis, value=value)
 
@@ -144,25 +160,28 @@ def test_a_stick_flies_the_flight_its_recording_carries_it_and_losing_it_fades_t
     scfg = dv.StickConfig()
     stick = dv.Stick(scfg, flight.rx_trim.throttle_norm, flight.dt_s, instance_id=0, name="test stick")
     k_move, k_other, k_loss = 200, 230, 300            # 3.33 s (after the 3 s settle), 3.83 s, 5 s
-    events = {k_move: [_axis(1, -0.3), _axis(0, 0.5), _axis(3, -0.8), _axis(1, 0.9, joy=7)],   # joy 7: not ours
-              k_other: [_axis(1, 0.2), _axis(5, 1.0)],                                            # axis 5: unmapped
+    events = {k_move: [_axis(1, -0.08), _axis(0, 0.1), _axis(3, -0.8), _axis(1, 0.9, joy=7)],  # joy 7: not ours
+              k_other: [_axis(1, 0.1), _axis(0, 0.04), _axis(5, 1.0)],           # roll in its band; axis 5 unmapped
               k_loss: [pygame.event.Event(pygame.JOYDEVICEREMOVED, instance_id=0)],
               k_loss + 5: [_axis(1, -1.0)]}                                                       # after the loss
     rec, (path,) = fly_recorded(flight, [tmp_path / "h.mcap"], hands=_Scripted(stick, events))
     assert rec.stopped == "" and rec.n == 540
     hist = read_history(path)
     t = np.round(hist["t_s"] / flight.dt_s).astype(int)
-    pitch, roll, thr = hist["pitch_stick"], hist["roll_stick"], hist["throttle"]
+    ctl = _topics(path, "/pilot/controls")
+    assert np.array_equal(ctl["t_s"], hist["t_s"])
+    pitch, roll, thr = ctl["pitch_stick"], ctl["roll_stick"], ctl["throttle"]
     trim = flight.rx_trim.throttle_norm
     before = t < k_move
     assert (pitch[before] == 0.0).all() and (roll[before] == 0.0).all() and (thr[before] == trim).all()
-    # the mapping by hand: pitch inverted, dead band 0.05: (0.3 - 0.05)/0.95; roll (0.5 - 0.05)/0.95;
+    # the mapping by hand: pitch inverted, dead band 0.05: (0.08 - 0.05)/0.95 forward; roll (0.1 - 0.05)/0.95;
     # throttle inverted, no band: (0.8 + 1)/2
     first = (t >= k_move) & (t < k_other)
-    assert np.all(pitch[first] == (0.3 - 0.05) / 0.95) and np.all(roll[first] == (0.5 - 0.05) / 0.95)
-    assert np.all(thr[first] == 0.9)
+    assert np.allclose(pitch[first], (0.08 - 0.05) / 0.95, rtol=1e-12, atol=0)
+    assert np.allclose(roll[first], (0.1 - 0.05) / 0.95, rtol=1e-12, atol=0) and np.all(thr[first] == 0.9)
     held = t >= k_other
-    assert np.all(pitch[held] == -(0.2 - 0.05) / 0.95) and np.all(thr[held] == 0.9)   # held from the loss on too
+    assert np.allclose(pitch[held], -(0.1 - 0.05) / 0.95, rtol=1e-12, atol=0)    # held from the loss on too
+    assert np.all(roll[held] == 0.0) and np.all(thr[held] == 0.9)
     # the loss: one line, then the core holds its input past its timeout, latches the fault and fades
     err = capsys.readouterr().err
     assert err.count("was lost") == 1 and "t = 5.00 s" in err
@@ -227,33 +246,68 @@ def test_the_director_window_opens_and_draws_under_the_dummy_video_driver():
 
 # ------------------------------------------------------------------ the out-the-window view
 
-def test_jsbsim_sends_flightgear_the_flights_position_and_attitude(tmp_path):
+def test_jsbsim_sends_flightgear_the_flights_position_and_attitude_and_the_tanker_follows(tmp_path):
     from flightsim.aero import visual
 
     rx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     rx.bind(("127.0.0.1", 0))
     rx.settimeout(5.0)
     target = visual.parse_url(f"fgfs:udpout:127.0.0.1:{rx.getsockname()[1]}")
-    sc = load_scenario("fc1", {"duration_s": 2.0})
+    sc = load_scenario("fc1", {"duration_s": 4.0})
     flight = Flight(sc, [load_config(sc.cueing.config, sc.cueing.set)],
                     visual=lambda fdm: visual.attach(fdm, target, tmp_path))
-    rec, (path,) = fly_recorded(flight, [tmp_path / "v.mcap"])
-    hist = read_history(path)
-    packets = []
-    rx.setblocking(False)
-    while True:
-        try:
-            packets.append(visual.decode(rx.recv(2048)))
-        except BlockingIOError:
-            break
+    raw = []
+
+    def listen():                                     # drained as they come (the socket's buffer is small)
+        while True:
+            try:
+                raw.append(rx.recv(2048))
+            except OSError:
+                return
+
+    rx_tk = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)         # the tanker's, on the port after
+    rx_tk.bind(("127.0.0.1", target.port + 1))
+    rx_tk.settimeout(1.0)
+    raw_tk = []
+
+    def listen_tk():
+        while True:
+            try:
+                raw_tk.append(rx_tk.recv(2048))
+            except OSError:
+                return
+
+    rx.settimeout(1.0)
+    listeners = [threading.Thread(target=listen), threading.Thread(target=listen_tk)]
+    for th in listeners:
+        th.start()
+    fm = sc.formation
+    feed = visual.TankerFeed(target, flight.frame, fm.aft_ft, fm.right_ft, fm.below_ft)
+    rec, (path,) = fly_recorded(flight, [tmp_path / "v.mcap"], hands=feed)
+    for th in listeners:
+        th.join()
     rx.close()
-    assert len(packets) >= rec.n - 2                  # 60 a second of a 60 Hz flight
+    rx_tk.close()
+    feed.close()
+    packets = [visual.decode(p) for p in raw]
+    hist = _topics(path, "/aircraft/state")
+    # the tanker: one packet a frame after the first, frame k's tanker where its recorded state (of its last
+    # step, at most 1/15 s old at 347 ft/s; recorded at its own rate) has it, with that step's attitude
+    tk = _topics(path, "/tanker/state")
+    assert len(raw_tk) == rec.n - 1
+    ft_per_deg = flight.frame.r_m_ft * math.pi / 180.0
+    for k, data in enumerate(raw_tk):
+        lat, lon, alt, psi, theta, phi = visual.TANKER_PACKET.unpack(data)
+        i = int(np.searchsorted(tk["t_s"], k * flight.dt_s + 1e-9, side="right")) - 1
+        assert abs(lat - tk["lat_deg"][i]) * ft_per_deg < 25.0, k
+        assert abs(lon - tk["lon_deg"][i]) * ft_per_deg < 5.0 and abs(alt - tk["alt_ft"][i]) < 3.0, k
+        assert (psi, theta, phi) == (tk["psi_deg"][i], tk["theta_deg"][i], tk["phi_deg"][i]), k
     lat, lon = np.radians(hist["lat_deg"]), np.radians(hist["lon_deg"])
     matched = 0
     for p in packets:
         k = int(np.argmin(np.abs(lat - p["latitude_rad"]) + np.abs(lon - p["longitude_rad"])))
-        if abs(lat[k] - p["latitude_rad"]) > 1e-12:
-            continue                                  # a state between two frames (or the trim's)
+        if k == 0 or abs(lat[k] - p["latitude_rad"]) > 1e-12:
+            continue       # the IC's, before the trim (frame 0's position, not its attitude), or between frames
         matched += 1
         assert p["longitude_rad"] == pytest.approx(lon[k], abs=1e-12)
         assert p["altitude_m"] == pytest.approx(hist["alt_ft"][k] * 0.3048, abs=1e-6)

@@ -113,3 +113,89 @@ def attach(fdm, target: VisualTarget, folder: Path, rate_hz: float = VISUAL_RATE
     if not fdm.exec.set_output_directive(str(path)):
         raise FlightsimError(f"--visual {SCHEME}{target.host}:{target.port}: JSBSim refused its output directive")
     fdm.exec.enable_output()        # FDM() disables JSBSim's file outputs; this one is wanted
+
+
+# ---------------------------------------------------------------- the tanker, as FlightGear sees it
+
+TANKER_PROTOCOL = "flightsim-tanker"
+"""FlightGear's generic protocol file (``flightsim/data/flightsim-tanker.xml``, copied into
+$FG_ROOT/Protocol/) that reads :data:`TANKER_PACKET` into ``/flightsim/tanker/*``; a model placed
+with ``/models/model[n]/*-prop`` pointing there draws the tanker."""
+TANKER_PROPS = ("latitude-deg", "longitude-deg", "altitude-ft", "heading-deg", "pitch-deg", "roll-deg")
+TANKER_PACKET = struct.Struct(">6d")
+"""The tanker's packet: six float64 in network byte order, the fields of ``TANKER_PROPS``."""
+TANKER_PORT_OFFSET = 1
+"""The tanker goes to the --visual port + 1."""
+
+
+class TankerFeed:
+    """Sends FlightGear the tanker where the frame's geometry has it, once a frame.
+
+    The tanker's recorded state is that of its last step (it steps at ``rates.tanker_hz``), so
+    its position is taken as the kernel's formation geometry has it at the receiver's time:
+    with the formation errors d (north, east, down ft) and offset o = (-aft, right, below),
+
+        tanker = receiver - d - o   (local ft),   lat = lat_r - (d_n + o_n)/R_M,
+        lon = lon_r - (d_e + o_e)/(R_N cos lat0),   alt = alt_r + d_d + o_d
+
+    and its attitude from its last step. ``send(rows, i)`` packs row ``i`` into one preallocated
+    buffer and sends it (no allocation beyond the row's scalars)."""
+
+    def __init__(self, target: VisualTarget, frame, aft_ft: float, right_ft: float, below_ft: float) -> None:
+        import math
+        import socket
+
+        from flightsim.fly import _rows as R
+
+        self.addr = (target.host, target.port + TANKER_PORT_OFFSET)
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.buf = bytearray(TANKER_PACKET.size)
+        self._pack = TANKER_PACKET.pack_into
+        deg = math.degrees(1.0)
+        self._dlat_deg_per_ft = deg / frame.r_m_ft
+        self._dlon_deg_per_ft = deg / frame.r_n_cos_ft
+        self._off = (-aft_ft, right_ft, below_ft)
+        self._slots = (R.AC_LAT_DEG, R.AC_LON_DEG, R.AC_ALT_FT, R.FE_DX_FT, R.FE_DY_FT, R.FE_DZ_FT, R.TK_PSI_DEG,
+                       R.TK_THETA_DEG, R.TK_PHI_DEG)
+
+    def geodetic(self, row) -> tuple[float, ...]:
+        """(lat deg, lon deg, alt ft, heading, pitch, roll deg) of the tanker in recorded row ``row``."""
+        lat, lon, alt, dx, dy, dz, psi, theta, phi = (float(row[s]) for s in self._slots)
+        on, oe, od = self._off
+        return (lat - (dx + on) * self._dlat_deg_per_ft, lon - (dy + oe) * self._dlon_deg_per_ft, alt + dz + od,
+                psi, theta, phi)
+
+    # as Flight.run's hands hook when no person flies: the last frame's row, once a frame
+    def start(self, hand, rows) -> None:
+        self.rows = rows
+
+    def __call__(self, k: int, j: int) -> None:
+        if k:
+            self.send(self.rows, j - 1 if j else len(self.rows) - 1)
+
+    def send(self, rows, i: int) -> None:
+        self._pack(self.buf, 0, *self.geodetic(rows[i]))
+        try:
+            self.sock.sendto(self.buf, self.addr)
+        except OSError:
+            pass              # FlightGear not (yet) listening: the flight goes on
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+MODEL_PROPS = (("latitude-deg-prop", "latitude-deg"), ("longitude-deg-prop", "longitude-deg"),
+               ("elevation-ft-prop", "altitude-ft"), ("heading-deg-prop", "heading-deg"),
+               ("pitch-deg-prop", "pitch-deg"), ("roll-deg-prop", "roll-deg"))
+"""FlightGear's model placement (``/models/model[n]``) read from the protocol's properties."""
+TANKER_MODEL = "AI/Aircraft/KC135/KC135.xml"
+"""A tanker model of FlightGear's data (FlightGear has no MD-11 tanker; the KC-135 of its refuelling scenarios)."""
+
+
+def fgfs_command(target: VisualTarget, tanker_model: str = TANKER_MODEL, slot: int = 90) -> str:
+    """The FlightGear command line that shows the flight of ``--visual fgfs:udpout:HOST:PORT``."""
+    m = f"/models/model[{slot}]"
+    props = " ".join(f"--prop:{m}/{key}=/flightsim/tanker/{prop}" for key, prop in MODEL_PROPS)
+    return (f"fgfs --fdm=null --native-fdm=socket,in,60,,{target.port},udp "
+            f"--generic=socket,in,60,,{target.port + TANKER_PORT_OFFSET},udp,{TANKER_PROTOCOL} "
+            f"--prop:{m}/path={tanker_model} {props} --aircraft=ufo --in-air --timeofday=noon")

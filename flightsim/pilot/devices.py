@@ -190,7 +190,8 @@ class Hands:
     """A person's controls written into the frame kernel's hand slots (``Flight.run(hands=...)``).
 
     ``director`` (``flightsim.pilot.director.Director``) draws the last frame's row every
-    ``director.every`` frames. Closing the director window ends the flight as Ctrl-C does.
+    ``director.every`` frames, and ``feed`` sends it to FlightGear every frame. Closing the director
+    window ends the flight as Ctrl-C does.
     ``lost_at_s`` is when the device was lost (None: never)."""
 
     kind = "hands"
@@ -201,6 +202,7 @@ class Hands:
         self.dt_s = dt_s
         self.throttle_trim = throttle_trim
         self.director = director
+        self.feed = None               # flightsim.aero.visual.TankerFeed: the tanker to FlightGear, once a frame
         self.name = name
         self.lost_at_s: float | None = None
         self.hand = self.rows = None
@@ -226,9 +228,13 @@ class Hands:
             for ev in self._get():
                 self._event(ev, k)
         self._keys_step()
-        d = self.director
-        if d is not None and k % d.every == 0 and k:
-            d.show(self.rows[j - 1 if j else len(self.rows) - 1])
+        if k:                                   # the last frame's row (the block's last, at a block's start)
+            i = j - 1 if j else len(self.rows) - 1
+            if self.feed is not None:
+                self.feed.send(self.rows, i)
+            d = self.director
+            if d is not None and k % d.every == 0:
+                d.show(self.rows[i])
 
     # -- events
     def _event(self, ev, k: int) -> None:
@@ -277,6 +283,8 @@ class Hands:
     def close(self) -> None:
         if self.director is not None:
             self.director.close()
+        if self.feed is not None:
+            self.feed.close()
 
     def report(self) -> dict:
         return {"kind": self.kind, "device": self.name, "lost_at_s": self.lost_at_s}

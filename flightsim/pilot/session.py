@@ -3,6 +3,7 @@ flight is built (a missing controller fails at once), and gives ``Flight`` its h
 
 from __future__ import annotations
 
+import sys
 import tempfile
 from pathlib import Path
 
@@ -55,13 +56,22 @@ class PilotSession:
             attach(fdm, self.target, Path(folder))
 
     def make_hands(self, flight):
-        """The ``hands`` hook of ``Flight.run`` (None for the scripted pilot without a window)."""
+        """The ``hands`` hook of ``Flight.run``: the person's device and window, the tanker to FlightGear
+        (None for the scripted pilot with neither)."""
+        fm = flight.sc.formation
+        feed = None
+        if self.target is not None:
+            from flightsim.aero.visual import TankerFeed, fgfs_command
+
+            feed = TankerFeed(self.target, flight.frame, fm.aft_ft, fm.right_ft, fm.below_ft)
+            print(f"flightsim: FlightGear (flightsim/data/flightsim-tanker.xml in $FG_ROOT/Protocol): "
+                  f"{fgfs_command(self.target)}", file=sys.stderr, flush=True)
         if not (self.human or self.want_director):
-            return None
+            self.hands = feed                   # the scripted pilot, seen in FlightGear only (or not at all)
+            return feed
         from flightsim.pilot.devices import Keys, Stick, Watch
         from flightsim.pilot.director import Director
 
-        fm = flight.sc.formation
         director = None
         if self.want_director:
             director = Director(fm.aft_ft, fm.right_ft, fm.below_ft, flight.dt_s)
@@ -73,10 +83,11 @@ class PilotSession:
             self.hands = Keys(self.cfg, trim, flight.dt_s, director, "keyboard")
         else:
             self.hands = Watch(self.cfg, trim, flight.dt_s, director)
+        self.hands.feed = feed
         return self.hands
 
     def report(self) -> dict | None:
-        return self.hands.report() if self.hands is not None and self.human else None
+        return self.hands.report() if self.human and self.hands is not None else None
 
     def close(self) -> None:
         if self.hands is not None:
@@ -85,4 +96,3 @@ class PilotSession:
             import pygame
 
             pygame.quit()
-

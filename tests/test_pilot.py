@@ -350,3 +350,60 @@ def test_the_command_line_refuses_a_missing_controller_and_bad_options_in_one_li
     assert r.returncode == 2 and "--visual" in r.stderr
     r = _cli("calibrate", "--out", str(tmp_path / "c.toml"))
     assert r.returncode == 2 and "no game controller" in r.stderr and not (tmp_path / "c.toml").exists()
+
+
+def test_fly_with_the_keys_and_the_director_from_the_command_line(tmp_path):
+    # nobody presses a key: the keys hold the trim, the window draws, the flight runs on the wall clock
+    out = tmp_path / "k.mcap"
+    r = _cli("fly", "fc1", "--pilot", "keys", "--duration", "3.5", "--out", str(out), "--no-plot", "--json",
+             "--visual", "fgfs:udpout:127.0.0.1:9")
+    assert r.returncode == 0, r.stderr
+    import json
+
+    s = json.loads(r.stdout)
+    assert s["pilot"] == {"kind": "keys", "device": "keyboard", "lost_at_s": None}
+    assert "realtime" in s and s["wall_s"] >= 3.4                  # --pilot implies --realtime
+    assert "fgfs --fdm=null --native-fdm=socket,in,60,,9,udp --generic=socket,in,60,,10,udp,flightsim-tanker" \
+        in r.stderr
+    ctl = _topics(out, "/pilot/controls")
+    assert np.all(ctl["pitch_stick"] == 0.0) and np.ptp(ctl["throttle"]) == 0.0
+
+
+# ------------------------------------------------------------------ calibration
+
+def test_calibration_finds_the_axes_their_travel_rest_dead_band_and_inversion():
+    from flightsim.pilot.calibrate import DEAD_BAND_NOISE, calibrate_from
+
+    rng = np.random.default_rng(3)
+    rest = np.array([0.02, -0.03, 0.4, 0.0])            # axes: roll, pitch, throttle lever, a twist
+    noise = 0.01
+
+    def phase(n=100, **moves):
+        a = rest + rng.uniform(-noise, noise, (n, 4))
+        for i, values in moves.items():
+            a[:, int(i[1:])] = values
+        return a
+
+    sweep = np.concatenate([np.linspace(-0.95, 0.9, 50), np.linspace(0.9, -0.95, 50)])
+    samples = {"rest": phase(),
+               "pitch": phase(a1=sweep), "pitch_fwd": phase(a1=-0.95),            # SDL: forward is negative
+               "roll": phase(a0=sweep * 0.98, a3=sweep * 0.2), "roll_right": phase(a0=0.88),   # a twist moved too
+               "throttle": phase(a2=np.linspace(1.0, -1.0, 100)), "throttle_full": phase(a2=-1.0)}
+    cfg = calibrate_from(samples)
+    assert (cfg.pitch.axis, cfg.roll.axis, cfg.throttle.axis) == (1, 0, 2)
+    assert cfg.pitch.invert and not cfg.roll.invert and cfg.throttle.invert
+    assert (cfg.pitch.lo, cfg.pitch.hi) == (-0.95, 0.9)
+    noise_seen = np.max(np.abs(samples["rest"][:, 1] - samples["rest"][:, 1].mean()))
+    assert cfg.pitch.dead_band == pytest.approx(DEAD_BAND_NOISE * noise_seen, abs=1e-4)
+    assert cfg.pitch.center == pytest.approx(rest[1], abs=noise) and cfg.throttle.dead_band == 0.0
+    # the stick at rest reads 0; pushed fully forward it reads +1 (nose down), the throttle at full 1
+    assert dv.map_axis(rest[1], cfg.pitch) == 0.0 and dv.map_axis(-0.95, cfg.pitch) == 1.0
+    assert (dv.map_axis(-1.0, cfg.throttle) + 1) / 2 == 1.0
+    # no throttle axis: the keys
+    samples["throttle"] = samples["throttle_full"] = phase()
+    assert calibrate_from(samples).throttle.axis == -1
+    samples["pitch"] = phase()
+    from flightsim.errors import FlightsimError
+
+    with pytest.raises(FlightsimError, match="no axis moved during the pitch step"):
+        calibrate_from(samples)

@@ -44,7 +44,7 @@ def calibrate_cmd(
             raise FlightsimError(f"--out {out}: cannot make its folder: {exc.strerror or exc}") from None
     check_output(out, "--out")
     pg = pygame_module()
-    pg.init()
+    pg.display.init()                           # SDL's events, for the axes' updates
     try:
         _, name, js = open_joystick(device)
         n_axes = js.get_numaxes()

@@ -37,7 +37,7 @@ class PilotSession:
 
             self.cfg = load_stick_config(stick_config)
             pg = pygame_module()
-            pg.init()
+            pg.display.init()               # SDL's events (no audio: pygame.init() would open a sound device)
             if pilot == "stick":
                 self.instance_id, self.device_name, self._joystick = open_joystick(self.cfg.device)
 

@@ -8,8 +8,9 @@ receiver's every frame, of the tanker's when it has stepped), calls
 :func:`frame` and hands the controls it leaves in ``fs`` back to JSBSim: the
 per-frame Python is property reads and writes around one compiled call. Every
 array the frame works on is a view of one flat buffer (:func:`work_buffer`),
-so that call unboxes one array, not eleven (numba's per-argument dispatch
-cost was most of the frame's).
+so that call unboxes one array, not twelve (numba's per-argument dispatch
+cost was most of the frame's). Its hand slots (``HAND_NAMES``) let a person's
+device (``flightsim.pilot``) replace the scripted pilot's stick and throttle.
 
 Geometry (``flightsim.fly.geometry``): both aircraft in the local flat-earth
 frame, the tanker carried forward at its velocity to the receiver's time

@@ -120,11 +120,13 @@ class StickConfig:
 
     def __post_init__(self):
         validate(self)
-        used = [a.axis for a in (self.pitch, self.roll, self.throttle) if a.axis >= 0]
-        if len(set(used)) != len(used):
-            raise ConfigError("throttle.axis" if self.throttle.axis in (self.pitch.axis, self.roll.axis)
-                              else "roll.axis", f"two controls on one axis ({self.pitch.axis}, {self.roll.axis}, "
-                                                f"{self.throttle.axis} for pitch, roll, throttle)")
+        seen: dict[int, str] = {}
+        for name in ("pitch", "roll", "throttle"):
+            axis = getattr(self, name).axis
+            if axis in seen:
+                raise ConfigError(f"{name}.axis", f"two controls on one axis: {axis} is {seen[axis]}'s too")
+            if axis >= 0:
+                seen[axis] = name
 
 
 def default_config_path() -> Path:
@@ -174,7 +176,8 @@ def pygame_module():
 
 
 def open_joystick(index: int):
-    """Controller ``index`` opened: (its SDL instance id, its name); none there is a one-line error."""
+    """Controller ``index`` opened: (its SDL instance id, its name, the pygame joystick, to keep while
+    it is used); none there is a one-line FlightsimError."""
     pg = pygame_module()
     pg.joystick.init()
     n = pg.joystick.get_count()

@@ -60,7 +60,7 @@ def fly_cmd(
         "--director/--no-director", help="The flight-director window. [default: on for a person]")] = None,
     visual: Annotated[Optional[str], typer.Option(
         metavar="fgfs:udpout:HOST:PORT", help="The out-the-window view: JSBSim's FlightGear native-FDM output "
-                                              "to FlightGear at HOST:PORT.")] = None,
+                                              "to FlightGear at HOST:PORT (the tanker to PORT + 1).")] = None,
 ) -> None:
     """Fly the thesis's tanker-formation task (Section 5.3.2) with the cueing core and motion base in the loop."""
     if mavlink is not None or platform is not None:

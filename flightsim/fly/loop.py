@@ -47,9 +47,10 @@ from flightsim.interrupts import held
 from flightsim.errors import FlightsimError
 from flightsim.aero.fdm import FDM, KTS_TO_FPS
 from flightsim.fly.frame import (CAPTURE, DEPARTED, DT, ERR, FUEL_RESERVE_LBS, GROUND, H0, INSIDE, LAT0,
-                                 LON0, LOST, LOST_FORMATION, N_FS, N_GEO, N_HAND, N_X, NO_FUEL, NO_RENDEZVOUS, NOT_FINITE, OFF_X,
+                                 LON0, LOST, LOST_FORMATION, N_FS, N_GEO, N_X, NO_FUEL, NO_RENDEZVOUS, NOT_FINITE, OFF_X,
                                  OFF_Y, OFF_Z, PHI, R_M, R_N_COS, RENDEZVOUS_MAX, SETTLE, STICK_P, STICK_R, THR,
                                  THR_TRIM, W_FS, W_X, X_NAMES, frame, work_buffer)
+from flightsim.fly.frame import N_HAND    # the hand slots of a person's device (flightsim.pilot)
 from flightsim.fly._rows import FE_DX_FT, FE_DY_FT, FE_DZ_FT, FE_IN_FORMATION, N_ROW, PC_PITCH_STICK
 from flightsim.fly.geometry import LocalFrame
 from flightsim.fly.guidance import FormationPilot
@@ -351,7 +352,8 @@ class Flight:
                               np.zeros((nc, 1, N_OUTPUTS)), np.zeros((nc, 1, N_PLANT_OUT)), np.zeros((nc, N_METRICS)), 0)
         p = self.pilot
         w, lay, _ = work_buffer([np.zeros(N_X), np.zeros(N_GEO), np.zeros(N_FS), p.g, p.opp, p.ops, p.buf, p.noise,
-                                 np.zeros(1), np.zeros((1, len(PILOT_STATION))), np.zeros((1, N_ROW)), np.zeros(N_HAND)])
+                                 np.zeros(1), np.zeros((1, len(PILOT_STATION))), np.zeros((1, N_ROW)),
+                                 np.zeros(N_HAND)])
         frame(w, lay, 0, 0)
 
     def endurance_s(self) -> float:

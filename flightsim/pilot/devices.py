@@ -28,9 +28,9 @@ safety envelope holds its last good input, latches its fault after
 acceleration limits: the core's own fade, no second one (as a networked base that stops
 answering does).
 
-A frame's work here (:meth:`Hands.__call__`) is a queue peek and, only when events wait,
-reading them (pygame builds each event object); the director draws every
-``director.every`` frames.
+A frame's work here (:meth:`Hands.__call__`) is a queue peek (a bool: only the events read
+here are let into the queue) and, only when events wait, reading them (pygame builds each
+event object); the director draws every ``director.every`` frames.
 """
 
 from __future__ import annotations
@@ -212,6 +212,8 @@ class Hands:
         pg = self.pg
         self._quit = pg.QUIT
         self._peek, self._get = pg.event.peek, pg.event.get
+        # the only events let into the queue (others would fill it over a long flight), peeked at as one
+        self._types = (pg.QUIT, pg.KEYDOWN, pg.KEYUP, pg.JOYAXISMOTION, pg.JOYDEVICEREMOVED)
         self._key_events = (pg.KEYDOWN, pg.KEYUP)
         # the keys: the hand slot each moves and which way (up arrow pushes, nose down)
         P, R, T = HAND_PITCH, HAND_ROLL, HAND_THR
@@ -219,15 +221,21 @@ class Hands:
                       pg.K_PAGEUP: (T, 1.0), pg.K_PAGEDOWN: (T, -1.0), pg.K_q: (T, 1.0), pg.K_a: (T, -1.0)}
         self._held = [0.0] * (max(P, R, T) + 1)     # per hand slot: -1, 0, +1 while a key is held
 
-    def start(self, hand, rows) -> None:
+    def _listen(self, hand, rows) -> None:
         self.hand, self.rows = hand, rows
+        ev = self.pg.event
+        ev.set_blocked(None)
+        ev.set_allowed(list(self._types))
+
+    def start(self, hand, rows) -> None:
+        self._listen(hand, rows)
         hand[HAND_ON] = 1.0
         hand[HAND_PITCH] = hand[HAND_ROLL] = 0.0
         hand[HAND_THR] = self.throttle_trim
         hand[HAND_LOST] = 0.0
 
     def __call__(self, k: int, j: int) -> None:
-        if self._peek():
+        if self._peek(self._types):              # a bool; the events are read only when there are some
             for ev in self._get():
                 self._event(ev, k)
         self._keys_step()
@@ -305,7 +313,7 @@ class Watch(Hands):
     kind = "scripted"
 
     def start(self, hand, rows) -> None:
-        self.hand, self.rows = hand, rows
+        self._listen(hand, rows)
 
     def keys_fly_stick(self) -> bool:
         return False

@@ -106,12 +106,29 @@ def _schema(topic: str, names: list[str], doc: tuple[str, Mapping[str, str]] | N
     text, fields = doc or (TOPIC_DOCS.get(topic, "Further columns of the history."), {})
     props = {n: {"type": "number", "description": fields.get(n) or _doc_of(n)} for n in names}
     return json.dumps({
-        "title": f"flightsim{topic.replace('/', '.')}",
+        "title": schema_name(topic),
         "description": text,
         "type": "object",
         "properties": props,
         "required": names,
     }).encode()
+
+
+def channels(names, extra: Mapping[str, tuple[str, ...]], docs: Mapping) -> list[tuple[str, list[str], bytes]]:
+    """The channels of a frame table of columns ``names`` with the further topics ``extra`` (topic: fields),
+    in the file's order: (topic, its fields, ``t_s`` first, its JSON Schema). The one layout the writer
+    registers and a live view (``flightsim.live``) advertises."""
+    groups: dict[str, list[str]] = {topic: [] for topic in TOPICS}
+    for name in names:
+        if name != "t_s":
+            groups[_topic_of(name)].append(name)
+    table = [(t, c) for t, c in groups.items() if c or t == "/aircraft/pilot_station"]
+    return [(t, ["t_s", *c], _schema(t, ["t_s", *c], docs.get(t))) for t, c in (*table, *extra.items())]
+
+
+def schema_name(topic: str) -> str:
+    """A topic's schema name: ``/cueing/command`` -> ``flightsim.cueing.command``."""
+    return f"flightsim{topic.replace('/', '.')}"
 
 
 def _fragments(chan: list[str]) -> list[bytes]:
@@ -135,10 +152,6 @@ class _McapChunks:
         else:
             messages_of = _Messages
 
-        groups: dict[str, list[str]] = {topic: [] for topic in TOPICS}
-        for name in names:
-            if name != "t_s":
-                groups[_topic_of(name)].append(name)
         self.writer = _McapFile(file, library="flightsim maneuvers")
         for name, record in metadata.items():
             self.writer.add_metadata(name, record)
@@ -148,27 +161,25 @@ class _McapChunks:
         self.start_ns = start_ns
         # every channel's columns, as indexes into the table's columns followed by the extra topics'
         at = len(names)
-        channels, order = [], []
-        for topic, cols in [(t, c) for t, c in groups.items() if c or t == "/aircraft/pilot_station"] + list(extra.items()):
-            chan = ["t_s", *cols]
-            channels.append((self._channel(topic, chan, docs.get(topic)), chan))
-            if topic in groups:
+        chans, order = [], []
+        for topic, chan, schema in channels(names, extra, docs):
+            chans.append((self._channel(topic, schema), chan))
+            if topic not in extra:
                 order += [names.index(c) for c in chan]
             else:
-                order += [self.it, *range(at, at + len(cols))]
-                at += len(cols)
-        self.messages: _Messages = messages_of(channels)
+                order += [self.it, *range(at, at + len(chan) - 1)]
+                at += len(chan) - 1
+        self.messages: _Messages = messages_of(chans)
         self.order = np.array(order, dtype=np.intp)
         # a topic at its own rate: a channel with its own message layout and count
-        self.own_rate = [messages_of([(self._channel(topic, ["t_s", *cols], docs.get(topic)), ["t_s", *cols])])
-                         for topic, cols in own_rate.items()]
+        self.own_rate = [messages_of([(self._channel(topic, schema), chan)])
+                         for topic, chan, schema in channels((), own_rate, docs) if topic in own_rate]
         self.own_count = [0] * len(self.own_rate)
 
-    def _channel(self, topic: str, chan: list[str], doc) -> int:
+    def _channel(self, topic: str, schema: bytes) -> int:
         from mcap.well_known import MessageEncoding, SchemaEncoding
 
-        sid = self.writer.register_schema(f"flightsim{topic.replace('/', '.')}", SchemaEncoding.JSONSchema,
-                                          _schema(topic, chan, doc))
+        sid = self.writer.register_schema(schema_name(topic), SchemaEncoding.JSONSchema, schema)
         return self.writer.register_channel(topic, MessageEncoding.JSON, sid)
 
     def _log_ns(self, t_s: np.ndarray) -> np.ndarray:

@@ -111,8 +111,8 @@ def make_app():
     """The typer application with every sub-command registered."""
     import typer
 
-    from flightsim.cli import (design, fly, import_log, maneuver, omct, platform, replay, schedule, sweep, sysid,
-                               trim, tune)
+    from flightsim.cli import (design, experiment, fly, import_log, maneuver, omct, platform, rate, ratings, replay,
+                               schedule, sweep, sysid, trim, tune)
 
     app = typer.Typer(
         name="flightsim",
@@ -124,7 +124,8 @@ def make_app():
         rich_markup_mode=None,  # click's plain help: rich's help renderer costs 0.2 s to import
         context_settings={"max_content_width": 120},
     )
-    for mod in (fly, replay, maneuver, trim, omct, tune, sweep, sysid, design, schedule, import_log, platform):
+    for mod in (fly, replay, maneuver, trim, omct, tune, sweep, sysid, design, schedule, import_log, platform, rate,
+                experiment, ratings):
         mod.register(app)
     return app
 

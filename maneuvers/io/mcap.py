@@ -310,6 +310,22 @@ class _McapFile:
         Header(profile=PROFILE, library=library).write(self.rb)
         self._flush()
 
+    @classmethod
+    def resumed(cls, stream, summary) -> _McapFile:
+        """A file whose data section (everything before its DataEnd) ``stream`` holds already, its
+        ``summary`` (mcap's) carried on, to add records to and :meth:`finish` again."""
+        from mcap.data_stream import RecordBuilder
+
+        self = cls.__new__(cls)
+        self.stream, self.rb = stream, RecordBuilder()
+        self.schemas = [summary.schemas[i] for i in sorted(summary.schemas)]
+        self.channels = [summary.channels[i] for i in sorted(summary.channels)]
+        self.chunk_indexes, self.metadata_indexes = list(summary.chunk_indexes), list(summary.metadata_indexes)
+        st = summary.statistics
+        self.counts = dict(st.channel_message_counts)
+        self.start_ns, self.end_ns, self.n_messages = st.message_start_time, st.message_end_time, st.message_count
+        return self
+
     def _flush(self) -> None:
         self.stream.write(self.rb.end())
 
@@ -429,6 +445,25 @@ class _McapFile:
         Footer(summary_start=summary_start, summary_offset_start=offset_start, summary_crc=crc).write(self.rb)
         self._flush()
         self.stream.write(MCAP0_MAGIC)
+
+
+def append_metadata(raw: bytes, stream, records: Mapping[str, Mapping[str, str]]) -> None:
+    """Write to ``stream`` the MCAP file ``raw`` (one this module wrote) with the metadata ``records``
+    (name: record) added: its data section copied byte for byte, the records after it, the summary
+    made anew. A record of the same name already there stays; readers take the last."""
+    from mcap.opcode import Opcode
+    from mcap.reader import make_reader
+
+    summary = make_reader(io.BytesIO(raw)).get_summary()
+    footer = len(raw) - 8 - 29                          # the Footer record: opcode, length, three fields, magic
+    data_end = struct.unpack_from("<Q", raw, footer + 9)[0] - 13    # summary_start less the DataEnd record
+    if summary is None or summary.statistics is None or data_end < 8 or raw[data_end] != Opcode.DATA_END:
+        raise ValueError("has no summary section to add to (not written by flightsim)")
+    stream.write(raw[:data_end])
+    f = _McapFile.resumed(stream, summary)
+    for name, record in records.items():
+        f.add_metadata(name, dict(record))
+    f.finish()
 
 
 # ---------------------------------------------------------------- MCAP reading

@@ -49,6 +49,13 @@ def fly_cmd(
     key_file: Annotated[Optional[str], typer.Option(
         metavar="PATH", help="Sign the --platform link with this key (the base's; mode 0600); its "
                              "signing floor is kept beside it in PATH.client-floor.")] = None,
+    live: Annotated[bool, typer.Option("--live", help="Serve the flight live to Foxglove (WebSocket; the live "
+                                                      "extra).")] = False,
+    live_host: Annotated[str, typer.Option(metavar="HOST", help="--live: the address to listen on.")] = "127.0.0.1",
+    live_port: Annotated[int, typer.Option(metavar="PORT", help="--live: the port (0: any free one).")] = 8765,
+    rate: Annotated[bool, typer.Option("--rate", help="After the flight, ask the pilot's ratings (the thesis's "
+                                                      "scale and questionnaire) and store them in the recording.")]
+    = False,
 ) -> None:
     """Fly the thesis's tanker-formation task (Section 5.3.2) with the cueing core and motion base in the loop."""
     if mavlink is not None or platform is not None:
@@ -63,6 +70,8 @@ def fly_cmd(
             check_url(platform, ("udpout",), "--platform")
             if config is not None and len(config) > 1:
                 raise FlightsimError("--platform: one networked base flies one configuration, not several")
+    if rate and config is not None and len(config) > 1:
+        raise FlightsimError("--rate: the pilot rates one configuration a flight, not several")
     if key_file is not None and platform is None:
         raise FlightsimError("--key-file: signs the --platform link; give --platform too")
     if platform_wait_s is not None and not 0 <= platform_wait_s <= 10:
@@ -122,6 +131,8 @@ def fly_cmd(
                      "floor": platform_floor}
     links, hooks = _links(flight, mavlink, mavlink_rate_hz, platform, platform_link, realtime)
     try:
+        if live:
+            links["live"] = _live_view(flight, live_host, live_port, realtime, hooks)
         rec, written = _fly(flight, paths, realtime, quiet or as_json, (KeyboardInterrupt, Stopped), **hooks)
     finally:
         for link in links.values():
@@ -133,6 +144,10 @@ def fly_cmd(
         summary["telemetry"] = {"url": mavlink, "rate_hz": tel.rate_hz, "frames_sent": tel.sent}
     if "platform" in links:
         summary["platform"] = {"url": platform, **links["platform"].report.as_dict(flight.dt_s)}
+    if "live" in links:
+        view = links["live"]
+        summary["live"] = {"url": f"ws://{live_host}:{view.port}", "blocks_published": view.published,
+                           "blocks_dropped": view.dropped}
     if realtime:
         summary["realtime"] = {"overruns": rec.overruns, "jitter_ms_rms": rec.jitter_ms}
     summary["wall_s"] = rec.wall_s
@@ -152,6 +167,10 @@ def fly_cmd(
         _print_summary(summary)
     if rec.interrupt is not None:
         raise rec.interrupt                    # the CLI reports the signal (exit 128 + N)
+    if rate and written:
+        from flightsim.cli.rate import rate_recording
+
+        rate_recording(written[0])
     if rec.stopped:
         print(f"flightsim: flight stopped: {rec.stopped}; the recording holds the {rec.n} frames flown", file=sys.stderr)
         raise typer.Exit(EXIT_STOPPED)
@@ -203,6 +222,24 @@ def _links(flight, mavlink, rate_hz, platform, platform_link, realtime) -> tuple
             link.close()
         raise
     return links, hooks
+
+
+def _live_view(flight, host: str, port: int, realtime: bool, hooks: dict):
+    """--live: the flight served to Foxglove (``flightsim.live``), a block observer of the loop; the
+    recording and the view stamp messages from the same start."""
+    try:
+        import foxglove  # noqa: F401
+    except ImportError:
+        raise FlightsimError("--live needs foxglove-sdk: pip install 'flightsim[live]'") from None
+    from flightsim.fly.record import start_ns
+    from flightsim.live.server import LiveView
+
+    hooks["start"] = start_ns(flight.sc, realtime)
+    view = LiveView(flight, hooks["start"], host, port)
+    hooks["observers"] = [view]
+    print(f"flightsim: live at ws://{host}:{view.port} (Foxglove: Open connection, Foxglove WebSocket)",
+          file=sys.stderr, flush=True)
+    return view
 
 
 def _fly(flight, paths, realtime: bool, quiet: bool, interrupts, **hooks):
@@ -260,6 +297,9 @@ def _print_summary(s: dict) -> None:
     if "realtime" in s:
         r = s["realtime"]
         con.print(f"realtime: {r['overruns']} frame overruns, start-time jitter {r['jitter_ms_rms']:.2f} ms RMS")
+    if "live" in s:
+        v = s["live"]
+        con.print(f"live: {v['blocks_published']} blocks served at {v['url']}, {v['blocks_dropped']} dropped")
     if "telemetry" in s:
         t = s["telemetry"]
         con.print(f"telemetry: {t['frames_sent']} frames to {t['url']} at {t['rate_hz']:g} Hz")

@@ -580,13 +580,17 @@ class LimitCounter:
             q = [k for k, name in enumerate(names) if name in source]
             self._tests.append(([list(source).index(names[k]) for k in q], lo[q].T[:, None, :], hi[q].T[:, None, :]))
 
-    def __call__(self, out: np.ndarray, plant: np.ndarray | None = None) -> np.ndarray:
+    def hits(self, out: np.ndarray, plant: np.ndarray | None = None) -> np.ndarray:
+        """(configs, frames): whether any axis is at a command clamp or the cab at a travel stop."""
         hit = np.zeros(out.shape[:2], dtype=bool)
         for a, (cols, lo, hi) in zip((out, plant), self._tests):
             if a is not None and cols:
                 x = a[:, :, cols]
                 hit |= ((x <= lo) | (x >= hi)).any(axis=2)
-        return np.count_nonzero(hit, axis=1)
+        return hit
+
+    def __call__(self, out: np.ndarray, plant: np.ndarray | None = None) -> np.ndarray:
+        return np.count_nonzero(self.hits(out, plant), axis=1)
 
 
 def max_abs(a):

@@ -95,6 +95,18 @@ COLUMNS = ("t_s", *PILOT_STATION, *COMMAND, *INTERNAL, *PLANT_FEEDBACK, *PLANT_T
 plant outputs side by side."""
 
 
+EVERY_FRAME_EXTRA = {t: TOPIC_FIELDS[t] for t in EXTRA_TOPICS if t not in OWN_RATE_TOPICS}
+OWN_RATE_EXTRA = {t: TOPIC_FIELDS[t] for t in OWN_RATE_TOPICS}
+
+
+def recording_channels() -> list[tuple[str, list[str], bytes]]:
+    """The recording's channels in its order: (topic, fields with ``t_s`` first, JSON Schema), as its
+    writer registers them (``maneuvers.io.mcap.channels``)."""
+    from maneuvers.io.mcap import channels
+
+    return channels(COLUMNS, {**EVERY_FRAME_EXTRA, **OWN_RATE_EXTRA}, TOPIC_DOCS)
+
+
 def _metadata(sc: Scenario, cfg: CueingConfig, start: int, realtime: bool) -> dict:
     when = datetime.fromtimestamp(start // 1000 / 1e6, timezone.utc).isoformat().replace("+00:00", "Z")
     return {"config": {"name": cfg.name, "toml": to_toml(cfg)},
@@ -136,7 +148,8 @@ class Recorder:
 
     PIPE_BYTES = 1 << 20
 
-    def __init__(self, sc: Scenario, configs: list[CueingConfig], paths: list[Path], realtime: bool = False) -> None:
+    def __init__(self, sc: Scenario, configs: list[CueingConfig], paths: list[Path], realtime: bool = False,
+                 start: int | None = None) -> None:
         if len(paths) > 1:
             paths[0].parent.mkdir(exist_ok=True)
         self.paths = paths
@@ -145,14 +158,12 @@ class Recorder:
         # the files are opened here (a bad path fails before the flight), then the writer takes them over;
         # this process keeps its copies only until the writer has them and never writes to them again
         writers: list[FrameWriter] = []
-        start = start_ns(sc, realtime)
-        every = [t for t in EXTRA_TOPICS if t not in OWN_RATE_TOPICS]
+        start = start_ns(sc, realtime) if start is None else start
         try:
             for cfg, p in zip(configs, paths):
-                writers.append(FrameWriter(p, COLUMNS, _metadata(sc, cfg, start, realtime),
-                                           {t: TOPIC_FIELDS[t] for t in every}, compiled=True,
-                                           own_rate_topics={t: TOPIC_FIELDS[t] for t in OWN_RATE_TOPICS},
-                                           docs=TOPIC_DOCS, start_ns=start))
+                writers.append(FrameWriter(p, COLUMNS, _metadata(sc, cfg, start, realtime), EVERY_FRAME_EXTRA,
+                                           compiled=True, own_rate_topics=OWN_RATE_EXTRA, docs=TOPIC_DOCS,
+                                           start_ns=start))
                 writers[-1].flush()
         except Exception as exc:
             for wr in writers:
@@ -397,13 +408,14 @@ def _write_block(writers: list[FrameWriter], nc: int, tanker: tuple[int, int, fl
         w.write_rows(np.concatenate([t, station, cueing[i], plant[i]], axis=1), extra, own)
 
 
-def fly_recorded(flight, paths: list[Path], **run) -> tuple:
+def fly_recorded(flight, paths: list[Path], observers=(), start: int | None = None, **run) -> tuple:
     """Fly ``flight`` recording to ``paths`` (one per configuration): (record, files written).
     A flight that runs to its end or stops (diverges) is recorded at ``paths``; one that is
-    interrupted, or fails, keeps what it flew at their :func:`partial_path`."""
-    recorder = Recorder(flight.sc, flight.configs, paths, realtime=run.get("realtime", False))
+    interrupted, or fails, keeps what it flew at their :func:`partial_path`. ``observers`` get
+    every block after the recorder; ``start``: the recording's :func:`start_ns` (default: its own)."""
+    recorder = Recorder(flight.sc, flight.configs, paths, realtime=run.get("realtime", False), start=start)
     try:
-        rec = flight.run([recorder], **run)
+        rec = flight.run([recorder, *observers], **run)
     except BaseException as exc:
         recorder.close(f"failed: {exc}", partial=True)
         raise

@@ -5,6 +5,8 @@ would (no ``websockets`` package in the environment; RFC 6455 framing in a few l
 ``client = WatchClient(port)``; ``client.advertised()`` waits for the channels (id: advertise entry);
 ``client.subscribe_all()``; ``client.messages`` fills with (topic, log_time_ns, payload bytes) as
 ``client.run()`` (or a thread of it) reads them, until the server closes.
+``python -m flightsim.live.client PORT`` watches every channel of a server on this machine (a
+process of its own, as Foxglove would be) and prints the messages it got per topic when it closes.
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ class WatchClient:
                 raise ConnectionError("the server closed during the handshake")
             head += part
         head, self._buf = head.split(b"\r\n\r\n", 1)
+        self._at = 0
         if b" 101 " not in head.split(b"\r\n", 1)[0]:
             raise ConnectionError(f"handshake refused: {head.splitlines()[0]!r}")
         self.server_info: dict | None = None
@@ -42,12 +45,14 @@ class WatchClient:
         self.closed = False
 
     def _recv(self, n: int) -> bytes:
-        while len(self._buf) < n:
+        while len(self._buf) - self._at < n:
             part = self.sock.recv(65536)
             if not part:
                 raise ConnectionError("closed")
-            self._buf += part
-        out, self._buf = self._buf[:n], self._buf[n:]
+            self._buf = self._buf[self._at:] + part
+            self._at = 0
+        out = self._buf[self._at:self._at + n]
+        self._at += n
         return out
 
     def _frame(self) -> tuple[int, bytes]:
@@ -120,3 +125,20 @@ class WatchClient:
 
     def close(self) -> None:
         self.sock.close()
+
+
+def main(argv: list[str]) -> None:
+    from collections import Counter
+
+    client = WatchClient(int(argv[0]), timeout_s=60.0)
+    client.advertised(int(argv[1]) if len(argv) > 1 else 1)
+    client.subscribe_all()
+    print("subscribed", flush=True)
+    client.run()
+    print(json.dumps(Counter(t for t, _, _ in client.messages)), flush=True)
+
+
+if __name__ == "__main__":
+    import sys
+
+    main(sys.argv[1:])

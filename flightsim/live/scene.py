@@ -4,8 +4,8 @@ Frame ``tanker``: origin at the tanker, axes north, west, up (m), so the panel f
 An aircraft's attitude (JSBSim Euler angles psi, theta, phi: body x forward, y right, z down in
 north-east-down) becomes a quaternion in north-west-up by conjugation with the half turn about
 north: q_NED = (w, x, y, z) gives q_NWU = (w, x, -y, -z). The receiver sits at its offset from the
-tanker, north = dlat R, east = dlon R cos(lat), up = dalt (a sphere of the equatorial radius R: over
-the formation's few thousand feet the error is below a foot). The cab, a box above the receiver
+tanker, north = dlat R_M, east = dlon R_N cos(lat), up = dalt, with the meridian and prime-vertical
+radii of the flight's local frame (``flightsim.fly.geometry.LocalFrame``, at the receiver's start). The cab, a box above the receiver
 drawn with the base's measured pitch and roll (theta_meas, phi_meas, level otherwise), turns red
 while any axis is at a command clamp or the cab at a travel stop (``LimitCounter.hits``).
 """
@@ -17,7 +17,6 @@ import math
 import foxglove.messages as fm
 
 FT_TO_M = 0.3048
-R_EARTH_FT = 20_925_646.3     # WGS-84 equatorial radius
 FRAME_ID = "tanker"
 CAB_ABOVE_M = 12.0
 """Height of the cab's box above the receiver (m), clear of its wings."""
@@ -39,12 +38,12 @@ def quaternion_nwu(phi_deg: float, theta_deg: float, psi_deg: float) -> tuple[fl
     return w, x, -y, -z
 
 
-def offset_nwu_m(lat_deg: float, lon_deg: float, alt_ft: float, lat0_deg: float, lon0_deg: float,
-                 alt0_ft: float) -> tuple[float, float, float]:
-    """Position (m) north, west, up of (lat, lon, alt) from (lat0, lon0, alt0)."""
-    north = math.radians(lat_deg - lat0_deg) * R_EARTH_FT
-    east = math.radians(lon_deg - lon0_deg) * R_EARTH_FT * math.cos(math.radians(lat0_deg))
-    return north * FT_TO_M, -east * FT_TO_M, (alt_ft - alt0_ft) * FT_TO_M
+def offset_nwu_m(at, origin, radii_ft: tuple[float, float]) -> tuple[float, float, float]:
+    """Position (m) north, west, up of ``at`` (lat_deg, lon_deg, alt_ft) from ``origin`` (the same);
+    ``radii_ft``: the local frame's R_M and R_N cos(lat) (``LocalFrame.r_m_ft``, ``r_n_cos_ft``)."""
+    north = math.radians(at[0] - origin[0]) * radii_ft[0]
+    east = math.radians(at[1] - origin[1]) * radii_ft[1]
+    return north * FT_TO_M, -east * FT_TO_M, (at[2] - origin[2]) * FT_TO_M
 
 
 def _boxes(position, q, boxes, color) -> list:
@@ -54,11 +53,11 @@ def _boxes(position, q, boxes, color) -> list:
     return [fm.CubePrimitive(pose=pose, size=fm.Vector3(x=s[0], y=s[1], z=s[2]), color=c) for s in boxes]
 
 
-def scene(t: fm.Timestamp, receiver, tanker, cab_deg: tuple[float, float], at_limit: bool) -> fm.SceneUpdate:
+def scene(t: fm.Timestamp, receiver, tanker, cab_deg: tuple[float, float], at_limit: bool,
+          radii_ft: tuple[float, float]) -> fm.SceneUpdate:
     """One frame's scene. ``receiver``, ``tanker``: (lat_deg, lon_deg, alt_ft, phi_deg, theta_deg, psi_deg);
-    ``cab_deg``: the cab's measured (pitch, roll)."""
-    lat0, lon0, alt0 = tanker[:3]
-    pos = offset_nwu_m(*receiver[:3], lat0, lon0, alt0)
+    ``cab_deg``: the cab's measured (pitch, roll); ``radii_ft`` as :func:`offset_nwu_m`'s."""
+    pos = offset_nwu_m(receiver[:3], tanker[:3], radii_ft)
     cab_pos = (pos[0], pos[1], pos[2] + CAB_ABOVE_M)
     entities = [
         fm.SceneEntity(timestamp=t, frame_id=FRAME_ID, id="tanker",

@@ -8,8 +8,8 @@ too), and ``/scene`` (``flightsim.live.scene``, every ``SCENE_EVERY``-th frame).
 configuration of the flight (the summary's).
 
 As an observer (``flight.run(observers=[view])``) it copies the block's arrays and queues them;
-a thread of its own encodes and publishes them, so the frame loop neither formats a message nor
-waits on a client. A channel without a subscriber costs nothing (``has_sinks``). Should the queue
+a thread of its own encodes and publishes them, handing the GIL back every ``YIELD_EVERY``
+messages, so the frame loop neither formats a message nor waits on a client. A channel without a subscriber costs nothing (``has_sinks``). Should the queue
 hold ``MAX_QUEUED`` blocks (the thread behind, as when a flight runs far faster than real time) a
 further block is dropped and counted (``dropped``). A block is the loop's unit (2 s at 60 Hz), so
 the view runs up to one block behind the flight.
@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import queue
 import threading
+import time
 
 import numpy as np
 import orjson
@@ -28,6 +29,9 @@ from flightsim.errors import FlightsimError
 SCENE_TOPIC = "/scene"
 SCENE_EVERY = 2
 """Frames per scene update (30 Hz at 60 Hz frames)."""
+YIELD_EVERY = 8
+"""Messages the thread publishes between hand-overs of the GIL (``time.sleep(0)``): a frame due while it
+encodes waits for at most that many, not for Python's switch interval (5 ms)."""
 MAX_QUEUED = 64
 """Blocks the publishing thread may fall behind before it drops them."""
 DEFAULT_PORT = 8765   # Foxglove's own default
@@ -50,6 +54,7 @@ class LiveView:
         self.published = 0              # blocks published
         rates = flight.sc.rates
         self._tanker = (flight.n_sub, flight.tk_every, rates.tanker_hz)
+        self.radii_ft = (flight.frame.r_m_ft, flight.frame.r_n_cos_ft)
         self._own_rate = OWN_RATE_TOPICS
         self._limits = LimitCounter(Limits.from_configs(flight.configs[:1]), 1, OUTPUT_NAMES,
                                     PLANT_FEEDBACK + PLANT_TRUTH)
@@ -108,8 +113,10 @@ class LiveView:
                 times = np.rint(t_own * 1e9).astype(np.int64) + self.start_ns
             values = np.column_stack([cols[f][at] if f != "t_s" else cols["t_s"] for f in fields]).tolist()
             log = ch.log
-            for row, ns in zip(values, times.tolist()):
+            for j, (row, ns) in enumerate(zip(values, times.tolist()), start=1):
                 log(orjson.dumps(dict(zip(fields, row))), log_time=ns)
+                if j % YIELD_EVERY == 0:
+                    time.sleep(0)
         if self.scene.has_sinks():
             from flightsim.live.scene import scene
 
@@ -123,12 +130,18 @@ class LiveView:
             for i in range(0, len(b.t_s), SCENE_EVERY):
                 ns = int(log_ns[i])
                 t = Timestamp(sec=ns // 1_000_000_000, nsec=ns % 1_000_000_000)
-                self.scene.log(scene(t, rx[i], tx[i], tuple(cab[i]), hit[i]), log_time=ns)
+                self.scene.log(scene(t, rx[i], tx[i], tuple(cab[i]), hit[i], self.radii_ft), log_time=ns)
+                time.sleep(0)
+
+    def drain(self, timeout_s: float = 5.0) -> None:
+        """Publish what is queued (waiting at most ``timeout_s``) and end the thread; the server stays up."""
+        if self._thread.is_alive():
+            self._queue.put(None)
+            self._thread.join(timeout_s)
 
     def close(self, timeout_s: float = 5.0) -> None:
-        """Publish what is queued (waiting at most ``timeout_s``), then stop the server."""
-        self._queue.put(None)
-        self._thread.join(timeout_s)
+        """:meth:`drain`, then stop the server (a client may miss what it had not yet been sent)."""
+        self.drain(timeout_s)
         self.server.stop()
         if self._error is not None:
             raise FlightsimError(f"--live: publishing failed ({self._error})")

@@ -233,3 +233,17 @@ def test_a_bad_plan_is_one_line_naming_the_file_and_key(tmp_path, text, message)
     assert r.returncode == 2, r.stderr
     assert r.stderr.count("\n") == 1 and f"{plan}: " in r.stderr and message in r.stderr, r.stderr
     assert not (tmp_path / "p").exists()
+
+
+def test_fly_rate_asks_after_the_flight_and_stores_in_its_recording(tmp_path):
+    out = tmp_path / "f.mcap"
+    r = _cli("fly", "fc1", "--duration", "4", "--no-plot", "--quiet", "--json", "--out", out, "--rate",
+             stdin="\n".join(GOOD) + "\n")
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.lstrip().startswith("{")        # the summary's JSON on stdout, the questions on stderr
+    assert {k: metadata(out)[RECORD][k] for k in AF1_1} == AF1_1
+
+
+def test_fly_rate_refuses_several_configurations(tmp_path):
+    r = _cli("fly", "fc1", "-c", "final", "-c", "fc1/cw-1", "--rate", "--out", tmp_path)
+    assert r.returncode == 2 and "--rate: the pilot rates one configuration a flight" in r.stderr

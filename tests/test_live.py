@@ -163,3 +163,30 @@ def test_a_taken_port_is_one_line_and_exit_2(tmp_path):
     assert r.returncode == 2, r.stderr
     assert r.stderr.strip().count("\n") == 0 and f"--live: cannot serve on 127.0.0.1:{port}" in r.stderr
     assert not (tmp_path / "x.mcap").exists()
+
+
+def test_fly_live_serves_a_real_time_flight_to_a_client(tmp_path):
+    """The command as a person runs it: `fly --realtime --live` names its address, a client subscribed
+    early receives every channel while the flight flies, and the summary counts the blocks served."""
+    import json
+
+    proc = subprocess.Popen([sys.executable, "-m", "flightsim.cli", "fly", "fc1", "--duration", "5", "--no-plot",
+                             "--json", "--realtime", "--out", str(tmp_path / "l.mcap"), "--live", "--live-port", "0"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
+    try:
+        line = proc.stderr.readline()
+        while "live at ws://" not in line:
+            assert line, "no live address on stderr"
+            line = proc.stderr.readline()
+        port = int(line.split("ws://127.0.0.1:")[1].split()[0])
+        client = WatchClient(port)
+        client.advertised(len(recording_channels()) + 1)
+        client.subscribe_all()
+        client.run()                                        # until the flight's end stops the server
+        out, err = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+    assert proc.returncode == 0, err
+    topics = {t for t, _, _ in client.messages}
+    assert topics == {c["topic"] for c in client.channels.values()}
+    assert json.loads(out)["live"]["blocks_published"] == 3 and json.loads(out)["live"]["blocks_dropped"] == 0

@@ -1,13 +1,14 @@
-"""The live 3D scene: the receiver and the tanker placed around the tanker, and the motion base's cab.
+"""The live 3D scene: the tanker at the origin, the receiver at its place behind it, and the motion base's cab.
 
-Frame ``tanker``: origin at the tanker, axes north, west, up (m), so the panel follows the formation.
-An aircraft's attitude (JSBSim Euler angles psi, theta, phi: body x forward, y right, z down in
-north-east-down) becomes a quaternion in north-west-up by conjugation with the half turn about
-north: q_NED = (w, x, y, z) gives q_NWU = (w, x, -y, -z). The receiver sits at its offset from the
-tanker, north = dlat R_M, east = dlon R_N cos(lat), up = dalt, with the meridian and prime-vertical
-radii of the flight's local frame (``flightsim.fly.geometry.LocalFrame``, at the receiver's start). The cab, a box above the receiver
-drawn with the base's measured pitch and roll (theta_meas, phi_meas, level otherwise), turns red
-while any axis is at a command clamp or the cab at a travel stop (``LimitCounter.hits``).
+Frame ``tanker``: origin at the tanker, axes north, west, up (m), so the panel follows the
+formation. An aircraft's attitude (JSBSim Euler angles psi, theta, phi: body x forward, y right, z
+down in north-east-down) becomes a quaternion in north-west-up by conjugation with the half turn
+about north: q_NED = (w, x, y, z) gives q_NWU = (w, x, -y, -z). The receiver sits at its offset from
+the tanker, north = dlat R_M, east = dlon R_N cos(lat), up = dalt, with the meridian and
+prime-vertical radii of the flight's local frame (``flightsim.fly.geometry.LocalFrame``, at the
+receiver's start). The cab, a box above the receiver drawn with the base's measured pitch and roll
+(theta_meas, phi_meas, level otherwise), turns red while any axis is at a command clamp or the cab
+at a travel stop (``LimitCounter.hits``).
 """
 
 from __future__ import annotations

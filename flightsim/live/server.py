@@ -3,16 +3,16 @@
 ``LiveView(flight, start_ns, host, port)`` starts the server (``foxglove.start_server``, its own
 context) and advertises one channel per topic of the recording, each with the recording's JSON
 Schema (``flightsim.fly.record.recording_channels``), messages JSON with the recording's
-``log_time`` (start + t_s) and its bytes (orjson's shortest round-trip numbers, the recorder's
-too), and ``/scene`` (``flightsim.live.scene``, every ``SCENE_EVERY``-th frame). It shows the first
+``log_time`` (start + t_s) and its bytes (orjson's shortest round-trip numbers, the recorder's too),
+and ``/scene`` (``flightsim.live.scene``, every ``SCENE_EVERY``-th frame). It shows the first
 configuration of the flight (the summary's).
 
-As an observer (``flight.run(observers=[view])``) it copies the block's arrays and queues them;
-a thread of its own encodes and publishes them, handing the GIL back every ``YIELD_EVERY``
-messages, so the frame loop neither formats a message nor waits on a client. A channel without a subscriber costs nothing (``has_sinks``). Should the queue
-hold ``MAX_QUEUED`` blocks (the thread behind, as when a flight runs far faster than real time) a
-further block is dropped and counted (``dropped``). A block is the loop's unit (2 s at 60 Hz), so
-the view runs up to one block behind the flight.
+As an observer (``flight.run(observers=[view])``) it copies the block's arrays and queues them; a
+thread of its own encodes and publishes them, handing the GIL back every ``YIELD_EVERY`` messages,
+so the frame loop neither formats a message nor waits on a client. A channel without a subscriber
+costs nothing (``has_sinks``). Should the queue hold ``MAX_QUEUED`` blocks (the thread behind, as
+when a flight runs far faster than real time) a further block is dropped and counted (``dropped``).
+A block is the loop's unit (2 s at 60 Hz), so the view runs up to one block behind the flight.
 """
 
 from __future__ import annotations

@@ -25,7 +25,8 @@ class Attribute(NamedTuple):
 
 
 ATTRIBUTES = (
-    Attribute("smoothness", "Smoothness", "extremely smooth, no bumps or jerks", "extremely jerky, at the limit of tolerance"),
+    Attribute("smoothness", "Smoothness", "extremely smooth, no bumps or jerks",
+              "extremely jerky, at the limit of tolerance"),
     Attribute("sense", "Sense", "definitely correct, as in the aircraft", "totally reversed"),
     Attribute("amplitude", "Amplitude", "no motion felt", "twice the motion expected or more"),
     Attribute("phase_lag", "Phase lag", "none felt", "180 deg or more"),

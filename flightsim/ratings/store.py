@@ -94,8 +94,8 @@ def row(path: Path, records: dict[str, dict[str, str]]) -> dict[str, str] | None
     out.update({f"pilot_{a.key}": r.get(a.key, "") for a in ATTRIBUTES})
     out.update({q.key: r.get(q.key, "") for q in QUESTIONS})
     exp = records.get(EXPERIMENT, {})
-    out.update({"scenario": scenario, "recording": str(path),
-                "flight": f"{exp['flight']} of {exp['of']}" if "flight" in exp else "", "rated_utc": r.get("rated_utc", "")})
+    out.update({"scenario": scenario, "recording": str(path), "rated_utc": r.get("rated_utc", ""),
+                "flight": f"{exp['flight']} of {exp['of']}" if "flight" in exp else ""})
     return {c: out[c] for c in COLUMNS}
 
 

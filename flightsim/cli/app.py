@@ -111,8 +111,8 @@ def make_app():
     """The typer application with every sub-command registered."""
     import typer
 
-    from flightsim.cli import (calibrate, design, fly, import_log, maneuver, omct, platform, replay, schedule, sweep,
-                               sysid, trim, tune)
+    from flightsim.cli import (calibrate, design, experiment, fly, import_log, maneuver, omct, platform, rate, ratings,
+                               replay, schedule, sweep, sysid, trim, tune)
 
     app = typer.Typer(
         name="flightsim",
@@ -125,7 +125,7 @@ def make_app():
         context_settings={"max_content_width": 120},
     )
     for mod in (fly, replay, maneuver, trim, omct, tune, sweep, sysid, design, schedule, import_log, platform,
-                calibrate):
+                calibrate, rate, experiment, ratings):
         mod.register(app)
     return app
 

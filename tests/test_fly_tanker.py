@@ -12,7 +12,8 @@ import pytest
 
 from cueing.presets import load_config
 from flightsim.errors import FlightsimError
-from flightsim.fly.loop import TANKER_READS, Flight
+from flightsim.fly.loop import Flight
+from flightsim.fly.rows import TANKER_READS
 from flightsim.fly.scenario import load_scenario
 from flightsim.fly.tanker import TankerAhead
 

@@ -21,7 +21,7 @@ import pytest
 
 from cueing.errors import ConfigError
 from cueing.presets import load_config
-from flightsim.fly import frame as fr
+from flightsim.fly import _rows as fr
 from flightsim.fly._rows import (AC_PHI_DEG, AC_THETA_DEG, FE_DX_FT, FE_DY_FT, FE_DZ_FT, N_ROW, PC_PHI_CMD_DEG,
                                  PC_THETA_CMD_DEG)
 from flightsim.fly.loop import Flight

@@ -223,7 +223,7 @@ def test_experiment_flies_the_plan_in_its_seeded_order_blind_and_rated(tmp_path)
     ('configs = ["final"]\norder_seed = -1\n', "order_seed: must be zero or positive"),
     ('configs = ["final"]\nrealtime = 1\n', "realtime: must be true or false"),
     ('configs = ["final", "nope"]\n', "configs[1] 'nope': "),
-    ('configs = ["final"]\nduration_s = -2.0\n', "duration_s: must be positive"),
+    ('configs = ["final"]\nduration_s = -2.0\n', "duration_s: must lie in (0, 36000] s"),
     ('configs = ["final"\n', "not valid TOML"),
 ])
 def test_a_bad_plan_is_one_line_naming_the_file_and_key(tmp_path, text, message):

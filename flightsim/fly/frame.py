@@ -3,13 +3,13 @@ divergence checks, the scripted pilot, the frame's recorded row (each value into
 ``flightsim.fly.rows``, the table the recording's topic fields come from).
 
 The frame loop (``flightsim.fly.loop``) packs the JSBSim values of both
-aircraft into ``x`` (layout ``X_NAMES``; one ``struct.pack_into`` of the
+aircraft into ``x`` (layout ``flightsim.fly.rows.X_NAMES``; one ``struct.pack_into`` of the
 receiver's every frame, of the tanker's when it has stepped), calls
 :func:`frame` and hands the controls it leaves in ``fs`` back to JSBSim: the
 per-frame Python is property reads and writes around one compiled call. Every
 array the frame works on is a view of one flat buffer (:func:`work_buffer`),
 so that call unboxes one array, not twelve (numba's per-argument dispatch
-cost was most of the frame's). Its hand slots (``HAND_NAMES``) let a person's
+cost was most of the frame's). Its hand slots (``flightsim.fly.rows.HAND``) let a person's
 device (``flightsim.pilot``) replace the scripted pilot's stick and throttle.
 
 Geometry (``flightsim.fly.geometry``): both aircraft in the local flat-earth
@@ -43,51 +43,23 @@ from flightsim.fly._rows import (AC_ALPHA_DEG, AC_ALT_FT, AC_BETA_DEG, AC_FUEL_L
                                  FE_VZ_FPS, PC_PHI_CMD_DEG, PC_PITCH_STICK, PC_ROLL_STICK, PC_THETA_CMD_DEG,
                                  PC_THROTTLE, PC_VX_CMD_FPS, TK_ALT_FT, TK_HDOT_FPS, TK_KTAS, TK_LAT_DEG, TK_LON_DEG,
                                  TK_PHI_DEG, TK_PSI_DEG, TK_THETA_DEG)
+from flightsim.fly._rows import (ALPHA, AX, AY, AZ, BETA, CAPTURE, CAPTURED, DEPARTED, DT, ERR, FLYING, FUEL, GROUND,
+                                 HAGL, HAND_LOST, HAND_ON, HAND_PITCH, HAND_ROLL, HAND_THR, HDOT, INSIDE, LAT, LAT0,
+                                 LON, LON0, LOST, LOST_FORMATION, MACH, NO_FUEL, NO_RENDEZVOUS, NOT_FINITE, NZ, OFF_X,
+                                 OFF_Y, OFF_Z, PHI, PSI, QBAR, R_M, R_N_COS, RENDEZVOUS_MAX, SETTLE, STICK_P,
+                                 STICK_R, T_H, T_HDOT, T_LAT, T_LON, T_PHI, T_PSI, T_THETA, T_VE, T_VN, T_VT, THETA,
+                                 THR, THR_TRIM, VC, VE, VN, VT, W_BUF, W_FS, W_G, W_GEO, W_HAND, W_NOISE, W_OPP, W_OPS,
+                                 W_ROWS, W_T, W_U, W_X, H, P, Q, R, T, H0, T_T)
 from flightsim.fly.guidance import PHI_CMD, THETA_CMD, VX_CMD, pilot_step
 
 ALPHA_MAX_DEG, ALPHA_MIN_DEG, BANK_MAX_DEG, KTAS_MIN = 25.0, -10.0, 90.0, 100.0
 GROUND_CLEARANCE_FT = 50.0
 FUEL_RESERVE_LBS = 100.0           # below this the receiver is out of fuel: the flight stops
 
-X_NAMES = (
-    # receiver (JSBSim properties, in their units)
-    "lat_rad", "lon_rad", "h_ft", "phi_rad", "theta_rad", "psi_rad", "alpha_deg", "beta_deg", "vt_fps", "vc_kts",
-    "mach", "nz_norm", "hdot_fps", "q_rps", "r_rps", "vn_fps", "ve_fps", "hagl_ft", "fuel_lbs",
-    "ax_fps2", "ay_fps2", "az_fps2", "p_rps", "qbar_psf", "t_s",
-    # tanker
-    "t_lat_rad", "t_lon_rad", "t_h_ft", "t_phi_rad", "t_theta_rad", "t_psi_rad", "t_vt_fps", "t_hdot_fps",
-    "t_vn_fps", "t_ve_fps", "t_t_s")
-(LAT, LON, H, PHI, THETA, PSI, ALPHA, BETA, VT, VC, MACH, NZ, HDOT, Q, R, VN, VE, HAGL, FUEL,
- AX, AY, AZ, P, QBAR, T,
- T_LAT, T_LON, T_H, T_PHI, T_THETA, T_PSI, T_VT, T_HDOT, T_VN, T_VE, T_T) = range(len(X_NAMES))
-N_X = len(X_NAMES)
-
-# the fixed data of the flight: local frame, formation point and limits
-GEO_NAMES = ("lat0_rad", "lon0_rad", "h0_ft", "r_m_ft_per_rad", "r_n_cos_ft_per_rad", "off_x_ft", "off_y_ft",
-             "off_z_ft", "capture_ft", "lost_ft", "rendezvous_max_ft", "settle_frames", "throttle_trim", "dt_s")
-(LAT0, LON0, H0, R_M, R_N_COS, OFF_X, OFF_Y, OFF_Z, CAPTURE, LOST, RENDEZVOUS_MAX, SETTLE, THR_TRIM,
- DT) = range(len(GEO_NAMES))
-N_GEO = len(GEO_NAMES)
-# what a frame leaves: the controls, the largest error, in formation now / ever
-FS_NAMES = ("pitch_stick", "roll_stick", "throttle", "err_max_ft", "inside", "captured")
-STICK_P, STICK_R, THR, ERR, INSIDE, CAPTURED = range(len(FS_NAMES))
-N_FS = len(FS_NAMES)
-# a person's hands (flightsim.pilot): with ``on`` set they replace the scripted pilot's stick and throttle
-# after the settle; with ``lost`` set (the device is gone) the cueing core gets QBAR_NO_PILOT_PSF for q-bar
-HAND_NAMES = ("on", "pitch_stick", "roll_stick", "throttle", "lost")
-HAND_ON, HAND_PITCH, HAND_ROLL, HAND_THR, HAND_LOST = range(len(HAND_NAMES))
-N_HAND = len(HAND_NAMES)
 QBAR_NO_PILOT_PSF = -1.0
-"""Below any dynamic pressure (the envelope's q-bar range starts at 0): the core holds its last good input,
-latches its fault after ``safety.hold_timeout_s`` and fades every axis to neutral; being finite, it is recorded
-and a replay fades the same."""
-# statuses
-FLYING, NOT_FINITE, GROUND, DEPARTED, NO_FUEL, LOST_FORMATION, NO_RENDEZVOUS = range(7)
-
-
-# the parts of the flat buffer frame() runs on, in order
-W_NAMES = ("x", "geo", "fs", "g", "opp", "ops", "buf", "noise", "t_s", "u", "rows", "hand")
-W_X, W_GEO, W_FS, W_G, W_OPP, W_OPS, W_BUF, W_NOISE, W_T, W_U, W_ROWS, W_HAND = range(len(W_NAMES))
+"""Below any dynamic pressure (the envelope's q-bar range starts at 0): with a person's device lost
+(``HAND_LOST``) the core holds its last good input, latches its fault after ``safety.hold_timeout_s`` and
+fades every axis to neutral; being finite, it is recorded and a replay fades the same."""
 
 
 def work_buffer(parts: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:

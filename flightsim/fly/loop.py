@@ -51,15 +51,14 @@ from cueing.plant import build_plant
 from flightsim.interrupts import held
 from flightsim.errors import FlightsimError
 from flightsim.aero.fdm import FDM, KTS_TO_FPS
-from flightsim.fly.frame import (CAPTURE, DEPARTED, DT, ERR, FUEL_RESERVE_LBS, GROUND, H0, INSIDE, LAT0,
-                                 LON0, LOST, LOST_FORMATION, N_FS, N_GEO, N_X, NO_FUEL, NO_RENDEZVOUS, NOT_FINITE, OFF_X,
-                                 OFF_Y, OFF_Z, PHI, R_M, R_N_COS, RENDEZVOUS_MAX, SETTLE, STICK_P, STICK_R, THR,
-                                 THR_TRIM, W_FS, W_X, X_NAMES, frame, work_buffer)
-from flightsim.fly.frame import N_HAND    # the hand slots of a person's device (flightsim.pilot)
-from flightsim.fly._rows import FE_DX_FT, FE_DY_FT, FE_DZ_FT, FE_IN_FORMATION, N_ROW, PC_PITCH_STICK
+from flightsim.fly.frame import FUEL_RESERVE_LBS, frame, work_buffer
+from flightsim.fly._rows import (CAPTURE, DEPARTED, DT, ERR, FE_DX_FT, FE_DY_FT, FE_DZ_FT, FE_IN_FORMATION, GROUND,
+                                 H0, INSIDE, LAT0, LON0, LOST, LOST_FORMATION, N_FS, N_GEO, N_HAND, N_ROW, N_X,
+                                 NO_FUEL, NO_RENDEZVOUS, NOT_FINITE, OFF_X, OFF_Y, OFF_Z, PC_PITCH_STICK, PHI, R_M,
+                                 R_N_COS, RENDEZVOUS_MAX, SETTLE, STICK_P, STICK_R, THR, THR_TRIM, W_FS, W_X)
 from flightsim.fly.geometry import LocalFrame
 from flightsim.fly.guidance import FormationPilot
-from flightsim.fly.rows import ROW_SLICES, TOPIC_FIELDS
+from flightsim.fly.rows import RECEIVER_READS, ROW_SLICES, TANKER_READS, TOPIC_FIELDS, X_NAMES
 from flightsim.fly.scenario import Scenario, frames
 from flightsim.fly.tanker import Tanker, TankerStopped, ahead
 from flightsim.fidelity.metrics import LimitCounter, Limits
@@ -78,19 +77,6 @@ COMMAND = COMMANDS
 INTERNAL = INTERNALS
 PLANT_FEEDBACK = FEEDBACK_COLUMNS
 PLANT_TRUTH = TRUTH_COLUMNS
-RECEIVER_READS = ("position/lat-geod-rad", "position/long-gc-rad", "position/h-sl-ft", "attitude/phi-rad",
-                  "attitude/theta-rad", "attitude/psi-rad", "aero/alpha-deg", "aero/beta-deg", "velocities/vt-fps",
-                  "velocities/vc-kts", "velocities/mach", "accelerations/n-pilot-z-norm", "velocities/h-dot-fps",
-                  "velocities/q-rad_sec", "velocities/r-rad_sec", "velocities/v-north-fps", "velocities/v-east-fps",
-                  "position/h-agl-ft", "propulsion/total-fuel-lbs", "accelerations/a-pilot-x-ft_sec2",
-                  "accelerations/a-pilot-y-ft_sec2", "accelerations/a-pilot-z-ft_sec2", "velocities/p-rad_sec",
-                  "aero/qbar-psf", "simulation/sim-time-sec")
-TANKER_READS = ("position/lat-geod-rad", "position/long-gc-rad", "position/h-sl-ft", "attitude/phi-rad",
-                "attitude/theta-rad", "attitude/psi-rad", "velocities/vt-fps", "velocities/h-dot-fps",
-                "velocities/v-north-fps", "velocities/v-east-fps", "simulation/sim-time-sec")
-"""The JSBSim properties the frame reads (the receiver's every frame, the tanker's when it has stepped),
-in the order of ``flightsim.fly.frame.X_NAMES``."""
-
 BLOCK_FRAMES = 120
 """Frames per block (2 s at 60 Hz): the unit of cueing runs and of recording writes (one MCAP chunk
 each); small so that the last block, written after the flight ends, is quickly written."""
@@ -415,7 +401,7 @@ class Flight:
         base). Either makes the core run every frame.
 
         ``hands`` (a person flying, ``flightsim.pilot``): ``hands.start(hand, rows)`` gets the frame
-        kernel's hand slots (``flightsim.fly.frame.HAND_NAMES``) and the block's rows once, then
+        kernel's hand slots (``flightsim.fly.rows.HAND``) and the block's rows once, then
         ``hands(k, j)`` runs before each frame's kernel (frame ``k``, row ``j`` of the block).
 
         An exception of ``interrupts`` (Ctrl-C; the CLI adds its SIGTERM exception) ends the

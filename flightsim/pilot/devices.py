@@ -45,7 +45,7 @@ from typing import ClassVar
 from cueing.errors import ConfigError
 from cueing.typedconfig import POSITIVE, from_mapping, read_toml, setting, to_mapping, validate, within
 from flightsim.errors import FlightsimError
-from flightsim.fly.frame import HAND_LOST, HAND_ON, HAND_PITCH, HAND_ROLL, HAND_THR
+from flightsim.fly._rows import HAND_LOST, HAND_ON, HAND_PITCH, HAND_ROLL, HAND_THR
 
 AXIS_MAX = 15           # SDL axis index limit we accept (controllers have at most a few)
 

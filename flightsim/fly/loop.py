@@ -83,8 +83,6 @@ each); small so that the last block, written after the flight ends, is quickly w
 KEEP_FRAMES = 2 ** 15
 """Frames the FlightRecord keeps for plots (9 min at 60 Hz); longer flights keep every 2nd, 4th, ... frame."""
 
-TOPICS = ("/aircraft/pilot_station", "/aircraft/state", "/tanker/state", "/formation/error", "/pilot/controls",
-          "/cueing/command", "/cueing/internal", "/plant/feedback", "/plant/truth")
 _AZ, _QBAR = PILOT_STATION.index("az_fps2"), PILOT_STATION.index("qbar_psf")
 _HELD = OUTPUT_NAMES.index("input_held")
 

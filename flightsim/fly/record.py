@@ -54,13 +54,12 @@ from flightsim.configio import to_toml
 from flightsim.errors import FlightsimError
 from flightsim.fly import processes
 from flightsim.fly.loop import COMMAND, INTERNAL, N_ROW, PILOT_STATION, PLANT_FEEDBACK, PLANT_TRUTH, Block
-from flightsim.fly.rows import ROW_SLICES, TOPIC_DOCS, TOPIC_FIELDS
+from flightsim.fly.rows import OWN_RATE_TOPICS, ROW_SLICES, TOPIC_DOCS, TOPIC_FIELDS
 from flightsim.fly.scenario import Scenario, scenario_mapping
 from maneuvers.atomic import temp_path
 from maneuvers.io import FrameWriter
 
 EXTRA_TOPICS = tuple(TOPIC_FIELDS)  # the row's topics (flightsim.fly.rows), in its order
-OWN_RATE_TOPICS = ("/tanker/state",)
 """Extra topics with a message per state of their own (at the tanker's rate), not per frame."""
 PARTIAL_SUFFIX = ".partial.mcap"
 """An interrupted flight's recording: ``fc1.mcap`` is kept as ``fc1.partial.mcap`` (:func:`partial_path`)."""

@@ -29,13 +29,15 @@ from maneuvers.io import describe
 
 class Topic(NamedTuple):
     """One topic of the row: its name, the slot constants' prefix, its schema's description,
-    its ``t_s`` field's meaning and its fields in order, each (name, unit, meaning)."""
+    its ``t_s`` field's meaning and its fields in order, each (name, unit, meaning); ``own_rate``:
+    recorded at its source's own rate (one message per new state), not once per frame."""
 
     name: str
     prefix: str
     description: str
     t_s: str
     fields: tuple[tuple[str, str, str], ...]
+    own_rate: bool = False
 
 
 _FRAME_T = "the frame's own time, 0 at the first frame"
@@ -69,7 +71,7 @@ ROW_TOPICS = (
               *_POSE,
               ("ktas", "kt", "true airspeed"),
               ("hdot_fps", "ft/s", "climb rate"),
-          )),
+          ), own_rate=True),
     Topic("/formation/error", "FE", "The receiver's position and velocity relative to its formation point behind the "
           "tanker (the tanker carried forward to the frame's time); one message per frame.", _FRAME_T, (
               ("dx_ft", "ft", f"distance north {_FROM}"),
@@ -94,6 +96,8 @@ ROW_TOPICS = (
 
 TOPIC_FIELDS: dict[str, tuple[str, ...]] = {t.name: tuple(f for f, _, _ in t.fields) for t in ROW_TOPICS}
 """Each topic's fields in order (``t_s`` not among them: the recording puts it first)."""
+OWN_RATE_TOPICS = tuple(t.name for t in ROW_TOPICS if t.own_rate)
+"""The row's topics recorded at their source's own rate (the tanker's state: ``rates.tanker_hz``)."""
 ROW_SLICES: dict[str, slice] = {}
 """Each topic's columns in the row."""
 _at = 0

@@ -46,7 +46,8 @@ class LiveView:
 
         from flightsim.fidelity.metrics import LimitCounter, Limits
         from flightsim.fly.loop import OUTPUT_NAMES, PLANT_FEEDBACK, PLANT_TRUTH
-        from flightsim.fly.record import OWN_RATE_TOPICS, recording_channels
+        from flightsim.fly.record import recording_channels
+        from flightsim.fly.rows import OWN_RATE_TOPICS
         from maneuvers.io.mcap import schema_name
 
         self.start_ns = start_ns

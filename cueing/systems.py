@@ -143,7 +143,7 @@ class Observer:
 ALGORITHMS: dict[str, Algorithm | HostAlgorithm] = {}
 PLANTS: dict[str, Plant] = {}
 OBSERVERS: dict[str, Observer] = {}
-SHIPPED = ("cueing.core", "cueing.plant.kernel", "cueing.observers")  # the modules that register the shipped systems
+SHIPPED = ("cueing.core", "cueing.plant.kernel", "cueing.observers", "cueing.mpc.algorithm")  # the modules that register the shipped systems
 
 
 def _lookup(table: dict, kind: str, name: str):

@@ -31,8 +31,11 @@ class MpcConfig:
     ay_weight: float = setting(1.0, NONNEGATIVE)  # per (ft/s^2)^2
     p_gain: float = setting(0.15, NONNEGATIVE)  # wanted cab / aircraft roll rate
     p_weight: float = setting(0.01, NONNEGATIVE)  # per (deg/s)^2
-    effort_weight: float = setting(1e-3, NONNEGATIVE)  # on the command moves, per (deg/step)^2
+    effort_weight: float = setting(1e-3, NONNEGATIVE)  # on the command accelerations, per (deg/s^2)^2 per step
     neutral_weight: float = setting(1e-2, NONNEGATIVE)  # pull of the predicted angles to neutral, per deg^2
+    rate_weight: float = setting(1e-3, NONNEGATIVE)  # on the predicted command rates, per (deg/s)^2
+    limit_margin_deg: float = setting(0.5, NONNEGATIVE)  # constraints this far inside the command envelope
+    rate_margin_dps: float = setting(3.0, NONNEGATIVE)  # constraints this far inside the plant's rate limits
     accel_max_dps2: float = setting(200.0, POSITIVE)  # cab angular acceleration limit, pitch and roll
     slack_weight: float = setting(1e4, POSITIVE)  # on the squared constraint slack (a solve never fails)
     perception: bool = False  # cost through the otolith/canal models the metrics use

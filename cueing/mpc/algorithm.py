@@ -1,0 +1,348 @@
+"""The MPC cueing algorithm (``algorithm = "mpc"``), a host algorithm (``cueing.systems.HostAlgorithm``).
+
+Per frame k (frame time dt), for each of the pitch and roll axes, with z0 = [c, c_dot, servo
+state] of the axis (``cueing.mpc.model``: the command generator c'' = v and the plant's servo),
+solve the axis's QP (``cueing.mpc.qp``) for the blocked moves u, apply the first,
+
+    c_{k+1} = c_k + c_dot_k dt + v0 dt^2/2,   c_dot_{k+1} = c_dot_k + v0 dt,
+
+and send c_{k+1} as the angle command (volts = angle x plant.*_v_per_deg, clamped to
+limits.volt_limit_v) held over [t_k, t_k+1); the servo state then steps with the plant's own
+frame ZOH (the model's open-loop observer: the plant is deterministic inside its limits, which the
+constraints keep it off). Yaw is held at neutral.
+
+References (cab cues wanted), over the horizon's samples j = 1 .. steps (t_k + j h):
+    pitch  r_az = az_gain (a_z - a_ref),  a_ref = 1/(tau_ref s + 1) a_z from the engage value
+           (the thesis core's options.reference = "engage": the first good a_z, re-centred by
+           forward Euler with options.reference_tau_s);
+    roll   r_ay = ay_gain a_y,  r_p = p_gain p;
+held at this frame's value (causal), or with ``mpc.preview_s > 0`` and ``future`` given, the
+history's own future up to preview_s ahead (then its last value held).
+
+Safety, as the thesis core (``SafetyConfig``, the same bounds as ``cueing.params.compile_params``):
+an input outside its range or further than its per-frame jump (times the frames held + 1) from
+its last good value is replaced by that value (``input_held``); held longer than
+safety.hold_timeout_s the fault latches and every axis fades to neutral at fade_rate_dps within
+fade_accel_dps2 (the core's time-optimal profile) until reset. A solve that fails (status not
+optimal, or a non-finite solution: ``failures``) or, with ``realtime`` True, lasts longer than
+mpc.budget_ms (``overruns``) holds the last command (c kept, c_dot = 0); failed or overrun frames
+in a row for longer than safety.hold_timeout_s latch the same fade.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from cueing.blocks import stop_speed
+from cueing.constants import D2R, G_FPS2
+from cueing.layout import CORE_PARAMS, LANES, O, P, U
+from cueing.mpc.model import pitch_model, predict, roll_model
+from cueing.mpc.qp import AxisQp, make_solver
+from cueing.params import compile_params
+from cueing.systems import HostAlgorithm, register
+from cueing.tables import AIRCRAFT_INPUTS, INPUTS, OUTPUTS, Region
+
+MPC_PARAMS = Region("P", (
+    ("dt_s", 1, "frame time"),
+    ("pitch_min_deg", 1, "command envelope (cfg.command_limits, within the volt limit)"),
+    ("pitch_max_deg", 1, ""),
+    ("roll_max_deg", 1, ""),
+    ("yaw_max_deg", 1, ""),
+    ("pitch_v_per_deg", 1, "command volts per degree (the plant's wiring)"),
+    ("roll_v_per_deg", 1, ""),
+    ("yaw_v_per_deg", 1, ""),
+    ("volt_limit_v", 1, "command volt clamp"),
+    ("step_s", 1, "MPC step, horizon_s / steps"),
+    ("steps", 1, "prediction samples"),
+    ("moves", 1, "free moves (move blocking)"),
+    ("preview_s", 1, "reference preview (replay)"),
+    ("az_gain", 1, "wanted cab / aircraft a_z deviation"),
+    ("ay_gain", 1, "wanted cab / aircraft a_y"),
+    ("p_gain", 1, "wanted cab / aircraft roll rate"),
+    ("accel_max_dps2", 1, "cab angular acceleration bound"),
+    ("hold_timeout_s", 1, "held input (or failed solves) this long, then the fade"),
+    ("fade_rate_dps", 1, ""),
+    ("fade_accel_dps2", 1, ""),
+    ("tau_ref_s", 1, "engage reference re-centring time constant"),
+), "MpcParamOffsets")
+
+BASES = dict(params=P[0] // LANES, inputs=U[0] // LANES, outputs=O[0] // LANES)  # the thesis core's
+
+_U = INPUTS.row
+_O = OUTPUTS.row
+_AZ, _AY, _P = (AIRCRAFT_INPUTS.index(n) for n in ("az_fps2", "ay_fps2", "p_dps"))
+_BOUNDS = [CORE_PARAMS.row[n] for n in ("u_min", "u_max", "u_jump")]
+_N_IN = INPUTS.size
+
+
+class _Axis:
+    """One axis: its QP, solver, plan state (c, c_dot) and servo state, frame ZOH."""
+
+    def __init__(self, model, m, cfg, dt_s, lo_deg, hi_deg, rate_dps, terms):
+        self.pred = predict(model, m.horizon_s, m.steps, m.moves)
+        bounds = [("cmd_deg", lo_deg, hi_deg), ("angle_deg", lo_deg, hi_deg),
+                  ("cmd_rate_dps", -rate_dps, rate_dps), ("rate_dps", -rate_dps, rate_dps),
+                  ("accel_dps2", -m.accel_max_dps2, m.accel_max_dps2)]
+        self.qp = AxisQp(self.pred, terms, bounds, m.effort_weight, m.slack_weight, m.accel_max_dps2)
+        self.solver = make_solver(m.solver, self.qp, m.max_iter)
+        self.ad_f, bd = model.servo_discrete(dt_s)
+        self.bd_f = bd[:, 0]
+        self.z = np.zeros(model.n)  # [c, c_dot, servo state]
+        self.iterations = 0
+
+    def solve(self, refs) -> float:
+        """The first move v0 (deg/s^2), or NaN when the solve fails."""
+        qp = self.qp
+        qp.data(self.z, refs)
+        x, ok, self.iterations = self.solver.solve(qp.f, qp.lower, qp.upper)
+        v0 = x[0] if ok else math.nan
+        return v0 if v0 - v0 == 0.0 else math.nan
+
+    def advance(self, v0: float, dt: float, lo: float, hi: float) -> float:
+        """Apply v0 over a frame (v0 NaN: hold c, stop its rate); returns the command c."""
+        z = self.z
+        if v0 != v0:
+            z[1] = 0.0
+        else:
+            c = z[0] + z[1] * dt + 0.5 * v0 * dt * dt
+            z[1] += v0 * dt
+            if c > hi or c < lo:  # the soft constraints' last guard
+                c = min(max(c, lo), hi)
+                z[1] = 0.0
+            z[0] = c
+        return z[0]
+
+    def servo_step(self, angle_deg: float) -> None:
+        """The servo state over the frame with ``angle_deg`` held (the plant kernel's step)."""
+        x = self.z[2:]
+        x[:] = self.ad_f @ x + self.bd_f * angle_deg
+
+
+class MpcCueing:
+    """One configuration's MPC instance (``HostAlgorithm`` protocol: ``params_row``, ``reset``, ``frame``)."""
+
+    def __init__(self, cfg, dt_s: float):
+        m, pl, lim, sf = cfg.mpc, cfg.plant, cfg.limits, cfg.safety
+        self.cfg, self.dt = cfg, float(dt_s)
+        pmin, pmax, rmax, ymax = cfg.command_limits()
+        vl = lim.volt_limit_v
+        pmin, pmax = max(pmin, -vl / abs(pl.pitch_v_per_deg)), min(pmax, vl / abs(pl.pitch_v_per_deg))
+        rmax, ymax = min(rmax, vl / abs(pl.roll_v_per_deg)), min(ymax, vl / abs(pl.yaw_v_per_deg))
+        self.limits = (pmin, pmax, rmax, ymax)
+        self.v_per_deg = (pl.pitch_v_per_deg, pl.roll_v_per_deg, pl.yaw_v_per_deg)
+        self.volt_limit_v = vl
+        core = compile_params(cfg, self.dt)
+        n = _N_IN
+        self.u_min, self.u_max, self.u_jump = (core[r:r + n].copy() for r in _BOUNDS)
+        self.params_row = np.zeros(MPC_PARAMS.size)
+        for name, v in dict(
+                dt_s=self.dt, pitch_min_deg=pmin, pitch_max_deg=pmax, roll_max_deg=rmax, yaw_max_deg=ymax,
+                pitch_v_per_deg=pl.pitch_v_per_deg, roll_v_per_deg=pl.roll_v_per_deg, yaw_v_per_deg=pl.yaw_v_per_deg,
+                volt_limit_v=vl, step_s=m.horizon_s / m.steps, steps=m.steps, moves=m.moves, preview_s=m.preview_s,
+                az_gain=m.az_gain, ay_gain=m.ay_gain, p_gain=m.p_gain, accel_max_dps2=m.accel_max_dps2,
+                hold_timeout_s=sf.hold_timeout_s, fade_rate_dps=sf.fade_rate_dps, fade_accel_dps2=sf.fade_accel_dps2,
+                tau_ref_s=cfg.options.reference_tau_s).items():
+            self.params_row[MPC_PARAMS.row[name]] = v
+        g = m.limit_margin_deg
+        if not (pmin + g < 0.0 < pmax - g and rmax - g > 0.0):
+            from cueing.errors import ConfigError
+
+            raise ConfigError("mpc.limit_margin_deg", f"{g} deg leaves no travel around neutral")
+        self.pitch = _Axis(pitch_model(pl), m, cfg, self.dt, pmin + g, pmax - g, pl.pitch_rate_max_dps - m.rate_margin_dps,
+                           [("cue_fps2", m.az_weight, True), ("angle_deg", m.neutral_weight, False),
+                            ("cmd_rate_dps", m.rate_weight, False)])
+        self.roll = _Axis(roll_model(pl), m, cfg, self.dt, -rmax + g, rmax - g, pl.roll_rate_max_dps - m.rate_margin_dps,
+                          [("cue_fps2", m.ay_weight, True), ("p_dps", m.p_weight, True),
+                           ("angle_deg", m.neutral_weight, False), ("cmd_rate_dps", m.rate_weight, False)])
+        # the references over the horizon and where a preview reads them in ``future``
+        self.r_az, self.r_ay, self.r_p = (np.zeros(m.steps) for _ in range(3))
+        h = m.horizon_s / m.steps
+        ahead = np.arange(1, m.steps + 1) * h
+        self.preview_at = np.maximum(np.rint(ahead / self.dt).astype(np.int64) - 1, 0)[ahead <= m.preview_s + 1e-9]
+        self.realtime = False
+        self.budget_s = m.budget_ms * 1e-3
+        self.clock = time.perf_counter
+        self.good = np.zeros(n)
+        self.held_n = np.zeros(n)
+        self._ok = np.zeros(n, dtype=bool)
+        self._tmp = np.zeros(n)
+        self.overruns = self.failures = 0
+        self.reset_state()
+
+    def reset_state(self) -> None:
+        self.pitch.z[:] = 0.0
+        self.roll.z[:] = 0.0
+        self.a_ref = -G_FPS2
+        self.bad_s = self.fail_s = 0.0
+        self.fault = False
+        self.fade_deg = [0.0, 0.0, 0.0]
+        self.fade_dps = [0.0, 0.0, 0.0]
+        self.parked = [False, False, False]
+        self.cmd = [0.0, 0.0, 0.0]
+        self.cmd_dps = [0.0, 0.0, 0.0]
+        self.held_n[:] = 0.0
+
+    def reset(self, u: np.ndarray) -> None:
+        """Engage: state at neutral, the last good inputs from ``u`` (an implausible one: level flight)."""
+        self.reset_state()
+        self.overruns = self.failures = 0
+        self.good[:] = 0.0
+        self.good[_U["az_fps2"]] = -G_FPS2
+        self.good[_U["accel_meas_v"]] = 1.0 / self.cfg.accel.g_per_v
+        ok = (u >= self.u_min) & (u <= self.u_max)
+        self.good[ok] = u[ok]
+        self.a_ref = self.good[_U["az_fps2"]]
+
+    # ---------------------------------------------------------------- the frame
+
+    def _hold_inputs(self, u) -> bool:
+        """The core's input envelope; True when an input was held this frame."""
+        ok, t = self._ok, self._tmp
+        np.subtract(u, self.good, out=t)
+        np.abs(t, out=t)
+        ok[:] = (u >= self.u_min) & (u <= self.u_max) & (t <= self.u_jump * (self.held_n + 1.0))
+        np.copyto(self.good, u, where=ok)
+        self.held_n[ok] = 0.0
+        self.held_n[~ok] += 1.0
+        return not ok.all()
+
+    def _references(self, future) -> None:
+        m = self.cfg.mpc
+        az = self.good[_U["az_fps2"]]
+        now = (m.az_gain * (az - self.a_ref), m.ay_gain * self.good[_U["ay_fps2"]], m.p_gain * self.good[_U["p_dps"]])
+        for r, v in zip((self.r_az, self.r_ay, self.r_p), now):
+            r[:] = v
+        at = self.preview_at
+        if future is None or at.size == 0 or future.shape[0] == 0:
+            return
+        k = int(np.searchsorted(at, future.shape[0]))  # the samples the future reaches
+        rows = future[at[:k]]
+        if k == 0 or not np.isfinite(rows).all():
+            return
+        self.r_az[:k] = m.az_gain * (rows[:, _AZ] - self.a_ref)
+        self.r_ay[:k] = m.ay_gain * rows[:, _AY]
+        self.r_p[:k] = m.p_gain * rows[:, _P]
+        for r in (self.r_az, self.r_ay, self.r_p):
+            r[k:] = r[k - 1]
+
+    def frame(self, u: np.ndarray, out: np.ndarray, future) -> None:
+        dt = self.dt
+        held = self._hold_inputs(u)
+        self.bad_s = self.bad_s + dt if held else 0.0
+        timeout = self.params_row[MPC_PARAMS.row["hold_timeout_s"]]
+        if not self.fault and self.bad_s > timeout:
+            self._latch()
+        if self.fault:
+            self._fade(out, held)
+            return
+        tau = self.cfg.options.reference_tau_s
+        if math.isfinite(tau):
+            self.a_ref += (self.good[_U["az_fps2"]] - self.a_ref) / tau * dt
+        self._references(future)
+        t0 = self.clock()
+        v_pitch = self.pitch.solve((self.r_az,))
+        v_roll = self.roll.solve((self.r_ay, self.r_p))
+        overrun = self.realtime and self.clock() - t0 > self.budget_s
+        failed = (v_pitch != v_pitch) or (v_roll != v_roll)
+        if overrun:
+            self.overruns += 1
+        elif failed:
+            self.failures += 1
+        if overrun or failed:
+            v_pitch = v_roll = math.nan  # hold the last command
+            self.fail_s += dt
+        else:
+            self.fail_s = 0.0
+        pmin, pmax, rmax, _ = self.limits
+        pitch = self.pitch.advance(v_pitch, dt, pmin, pmax)
+        roll = self.roll.advance(v_roll, dt, -rmax, rmax)
+        self._commands(out, pitch, roll, 0.0)
+        out[_O["azhf_fps2"]] = 0.0 if v_pitch != v_pitch else -self.cfg.plant.arm_ft * D2R * v_pitch
+        out[_O["amotz_fps2"]] = self.r_az[0]
+        out[_O["err_fps2"]] = self.r_az[0] - out[_O["azhf_fps2"]]
+        out[_O["kp"]] = 0.0
+        out[_O["sc2"]] = self.cfg.mpc.az_gain
+        out[_O["azol_g"]] = out[_O["accel_filt_g"]] = 0.0
+        out[_O["theta_tilt_deg"]] = out[_O["phi_tilt_deg"]] = 0.0
+        out[_O["input_held"]] = 1.0 if held else 0.0
+        out[_O["fault"]] = 0.0
+        if self.fail_s > timeout:
+            self._latch()
+
+    def _commands(self, out, pitch, roll, yaw) -> None:
+        """Angles, their volts (clamped), the servo model's frame, the command rates (for a fade)."""
+        vl = self.volt_limit_v
+        angles = (pitch, roll, yaw)
+        for axis, (a_name, v_name) in enumerate((("theta_cmd_deg", "pitch_cmd_v"), ("phi_cmd_deg", "roll_cmd_v"),
+                                                 ("psi_cmd_deg", "yaw_cmd_v"))):
+            out[_O[a_name]] = angles[axis]
+            out[_O[v_name]] = min(max(angles[axis] * self.v_per_deg[axis], -vl), vl)
+            self.cmd_dps[axis] = (angles[axis] - self.cmd[axis]) / self.dt
+            self.cmd[axis] = angles[axis]
+        self.pitch.servo_step(out[_O["pitch_cmd_v"]] / self.v_per_deg[0])
+        self.roll.servo_step(out[_O["roll_cmd_v"]] / self.v_per_deg[1])
+
+    # ---------------------------------------------------------------- the fault path (the core's)
+
+    def _axis_limits(self, axis):
+        pmin, pmax, rmax, ymax = self.limits
+        return ((pmin, pmax), (-rmax, rmax), (-ymax, ymax))[axis]
+
+    def _latch(self) -> None:
+        """Start the fade at the last command, at its last rate within the fade rate and slow enough
+        to stop at neutral (moving toward it) or before the envelope (moving outward)."""
+        self.fault = True
+        p = self.params_row
+        dt, vmax = self.dt, p[MPC_PARAMS.row["fade_rate_dps"]]
+        delta = p[MPC_PARAMS.row["fade_accel_dps2"]] * dt
+        for axis in range(3):
+            x = self.cmd[axis]
+            v = min(max(self.cmd_dps[axis], -vmax), vmax)
+            v = v if math.isfinite(v) else 0.0
+            lo, hi = self._axis_limits(axis)
+            if v > 0.0:
+                v = min(v, stop_speed(-x if x < 0.0 else hi - x, delta, dt))
+            elif v < 0.0:
+                v = -min(-v, stop_speed(x if x > 0.0 else x - lo, delta, dt))
+            self.fade_deg[axis], self.fade_dps[axis] = x, v
+
+    def _fade(self, out, held: bool) -> None:
+        """Each axis to 0 with |rate| <= fade_rate_dps, |rate change| <= fade_accel_dps2 dt, landing
+        exactly on 0 (then parked), inside the envelope (``cueing.core._fade``)."""
+        p = self.params_row
+        dt, vmax = self.dt, p[MPC_PARAMS.row["fade_rate_dps"]]
+        delta = p[MPC_PARAMS.row["fade_accel_dps2"]] * dt
+        for axis in range(3):
+            if self.parked[axis]:
+                continue
+            x, v = self.fade_deg[axis], self.fade_dps[axis]
+            if x == 0.0 and abs(v) <= delta:
+                self.fade_dps[axis], self.parked[axis] = 0.0, True
+                continue
+            v_des = -math.copysign(min(vmax, stop_speed(abs(x), delta, dt)), x)
+            v_new = min(max(v_des, v - delta), v + delta)
+            x_new = x + v_new * dt
+            toward = v_new != 0.0 and (v_new < 0.0) != (x < 0.0)
+            if toward and abs(v_new) * dt >= abs(x) * (1.0 - 1e-9):
+                x_new, v_new, self.parked[axis] = 0.0, 0.0, True
+            lo, hi = self._axis_limits(axis)
+            if x_new > hi or x_new < lo:
+                x_new, v_new = min(max(x_new, lo), hi), 0.0
+            self.fade_deg[axis], self.fade_dps[axis] = x_new, v_new
+        self._commands(out, *self.fade_deg)
+        for name in ("azhf_fps2", "amotz_fps2", "err_fps2", "kp", "sc2", "azol_g", "accel_filt_g", "theta_tilt_deg",
+                     "phi_tilt_deg"):
+            out[_O[name]] = 0.0
+        out[_O["input_held"]] = 1.0 if held else 0.0
+        out[_O["fault"]] = 1.0
+
+
+def make(cfg, dt_s: float) -> MpcCueing:
+    return MpcCueing(cfg, dt_s)
+
+
+MPC = register(HostAlgorithm("mpc", params=MPC_PARAMS, inputs=INPUTS, outputs=OUTPUTS, bases=BASES, make=make))
+"""Model-predictive cueing: pitch (heave through the beam) and roll (a_y tilt and p), QP per frame."""

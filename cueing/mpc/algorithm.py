@@ -12,12 +12,15 @@ frame ZOH (the model's open-loop observer: the plant is deterministic inside its
 constraints keep it off). Yaw is held at neutral.
 
 References (cab cues wanted), over the horizon's samples j = 1 .. steps (t_k + j h):
-    pitch  r_az = az_gain (a_z - a_ref),  a_ref = 1/(tau_ref s + 1) a_z from the engage value
-           (the thesis core's options.reference = "engage": the first good a_z, re-centred by
-           forward Euler with options.reference_tau_s);
-    roll   r_ay = ay_gain a_y,  r_p = p_gain p;
-held at this frame's value (causal), or with ``mpc.preview_s > 0`` and ``future`` given, the
-history's own future up to preview_s ahead (then its last value held).
+    pitch  r_az = az_gain HP(a_z - a_ref),  HP(s) = s/(s + w_w), w_w = mpc.az_washout_rad_s
+           (forward Euler, as the thesis's washouts; w_w = 0: no high-pass), a_ref = 1/(tau_ref s + 1) a_z
+           from the engage value (the thesis core's options.reference = "engage": the first good
+           a_z, re-centred by forward Euler with options.reference_tau_s);
+    roll   r_ay = ay_gain a_y,  r_p = p_gain p.
+Causal prediction: the inputs held from this frame on, so r_ay and r_p are held and r_az is the
+high-pass's free response r_az(t_k) exp(-w_w j h). With ``mpc.preview_s > 0`` and ``future``
+given (a replay), the history's own future through the same high-pass, up to preview_s ahead
+(then its last value held).
 
 Safety, as the thesis core (``SafetyConfig``, the same bounds as ``cueing.params.compile_params``):
 an input outside its range or further than its per-frame jump (times the frames held + 1) from
@@ -43,7 +46,7 @@ from cueing.mpc.model import pitch_model, predict, roll_model
 from cueing.mpc.qp import AxisQp, make_solver
 from cueing.params import compile_params
 from cueing.systems import HostAlgorithm, register
-from cueing.tables import AIRCRAFT_INPUTS, INPUTS, OUTPUTS, Region
+from cueing.tables import AIRCRAFT_INPUTS, COMMANDS, INPUTS, OUTPUTS, Region
 
 MPC_PARAMS = Region("P", (
     ("dt_s", 1, "frame time"),
@@ -73,6 +76,14 @@ BASES = dict(params=P[0] // LANES, inputs=U[0] // LANES, outputs=O[0] // LANES) 
 
 _U = INPUTS.row
 _O = OUTPUTS.row
+_AZ_IN, _AY_IN, _P_IN = (_U[n] for n in ("az_fps2", "ay_fps2", "p_dps"))
+_ANGLE_OUT = tuple(_O[n] for n in ("theta_cmd_deg", "phi_cmd_deg", "psi_cmd_deg"))
+_VOLT_OUT = tuple(_O[n] for n in ("pitch_cmd_v", "roll_cmd_v", "yaw_cmd_v"))
+(_AZHF, _AMOTZ, _ERR, _KP, _SC2, _AZOL, _ACCF, _TH_TILT, _PH_TILT, _HELD, _FAULT) = (_O[n] for n in (
+    "azhf_fps2", "amotz_fps2", "err_fps2", "kp", "sc2", "azol_g", "accel_filt_g", "theta_tilt_deg", "phi_tilt_deg",
+    "input_held", "fault"))
+assert OUTPUTS.names == COMMANDS + ("azhf_fps2", "amotz_fps2", "err_fps2", "kp", "sc2", "azol_g", "accel_filt_g",
+                                    "theta_tilt_deg", "phi_tilt_deg", "input_held", "fault"), "frame writes every slot"
 _AZ, _AY, _P = (AIRCRAFT_INPUTS.index(n) for n in ("az_fps2", "ay_fps2", "p_dps"))
 _BOUNDS = [CORE_PARAMS.row[n] for n in ("u_min", "u_max", "u_jump")]
 _N_IN = INPUTS.size
@@ -82,6 +93,7 @@ class _Axis:
     """One axis: its QP, solver, plan state (c, c_dot) and servo state, frame ZOH."""
 
     def __init__(self, model, m, cfg, dt_s, lo_deg, hi_deg, rate_dps, terms):
+        self.model = model
         self.pred = predict(model, m.horizon_s, m.steps, m.moves)
         bounds = [("cmd_deg", lo_deg, hi_deg), ("angle_deg", lo_deg, hi_deg),
                   ("cmd_rate_dps", -rate_dps, rate_dps), ("rate_dps", -rate_dps, rate_dps),
@@ -91,13 +103,16 @@ class _Axis:
         self.ad_f, bd = model.servo_discrete(dt_s)
         self.bd_f = bd[:, 0]
         self.z = np.zeros(model.n)  # [c, c_dot, servo state]
+        self.x = np.zeros(self.qp.nz)  # the last solution [u, s]
         self.iterations = 0
+        self._next = np.zeros(model.n - 2)
 
     def solve(self, refs) -> float:
         """The first move v0 (deg/s^2), or NaN when the solve fails."""
         qp = self.qp
         qp.data(self.z, refs)
         x, ok, self.iterations = self.solver.solve(qp.f, qp.lower, qp.upper)
+        self.x[:] = x
         v0 = x[0] if ok else math.nan
         return v0 if v0 - v0 == 0.0 else math.nan
 
@@ -118,7 +133,9 @@ class _Axis:
     def servo_step(self, angle_deg: float) -> None:
         """The servo state over the frame with ``angle_deg`` held (the plant kernel's step)."""
         x = self.z[2:]
-        x[:] = self.ad_f @ x + self.bd_f * angle_deg
+        np.dot(self.ad_f, x, out=self._next)
+        x[:] = self._next
+        x += self.bd_f * angle_deg
 
 
 class MpcCueing:
@@ -161,7 +178,12 @@ class MpcCueing:
         self.r_az, self.r_ay, self.r_p = (np.zeros(m.steps) for _ in range(3))
         h = m.horizon_s / m.steps
         ahead = np.arange(1, m.steps + 1) * h
+        self.washout_decay = np.exp(-m.az_washout_rad_s * ahead)  # the high-pass's free response
+        self.washout_step = m.az_washout_rad_s * self.dt  # Euler: lag += (x - lag) w_w dt
         self.preview_at = np.maximum(np.rint(ahead / self.dt).astype(np.int64) - 1, 0)[ahead <= m.preview_s + 1e-9]
+        self.hold_timeout_s, self.tau_ref_s = sf.hold_timeout_s, cfg.options.reference_tau_s
+        self.az_gain, self.cue_per_dps2 = m.az_gain, -pl.arm_ft * D2R  # cab a_z deviation per deg/s^2
+        self.fade_rate_dps, self.fade_accel_dps2 = sf.fade_rate_dps, sf.fade_accel_dps2
         self.realtime = False
         self.budget_s = m.budget_ms * 1e-3
         self.clock = time.perf_counter
@@ -176,6 +198,8 @@ class MpcCueing:
         self.pitch.z[:] = 0.0
         self.roll.z[:] = 0.0
         self.a_ref = -G_FPS2
+        self.az_lag = 0.0  # the a_z high-pass's low-passed part
+        self.az_hp = 0.0
         self.bad_s = self.fail_s = 0.0
         self.fault = False
         self.fade_deg = [0.0, 0.0, 0.0]
@@ -211,10 +235,9 @@ class MpcCueing:
 
     def _references(self, future) -> None:
         m = self.cfg.mpc
-        az = self.good[_U["az_fps2"]]
-        now = (m.az_gain * (az - self.a_ref), m.ay_gain * self.good[_U["ay_fps2"]], m.p_gain * self.good[_U["p_dps"]])
-        for r, v in zip((self.r_az, self.r_ay, self.r_p), now):
-            r[:] = v
+        np.multiply(self.washout_decay, m.az_gain * self.az_hp, out=self.r_az)
+        self.r_ay[:] = m.ay_gain * self.good[_AY_IN]
+        self.r_p[:] = m.p_gain * self.good[_P_IN]
         at = self.preview_at
         if future is None or at.size == 0 or future.shape[0] == 0:
             return
@@ -222,25 +245,36 @@ class MpcCueing:
         rows = future[at[:k]]
         if k == 0 or not np.isfinite(rows).all():
             return
-        self.r_az[:k] = m.az_gain * (rows[:, _AZ] - self.a_ref)
+        self.r_az[:k] = m.az_gain * self._preview_hp(future[:at[k - 1] + 1, _AZ] - self.a_ref)[at[:k]]
         self.r_ay[:k] = m.ay_gain * rows[:, _AY]
         self.r_p[:k] = m.p_gain * rows[:, _P]
         for r in (self.r_az, self.r_ay, self.r_p):
             r[k:] = r[k - 1]
 
+    def _preview_hp(self, dev: np.ndarray) -> np.ndarray:
+        """The a_z high-pass over the future deviations ``dev`` from its state now (the Euler lag
+        y[n] = a x[n] + (1 - a) y[n-1] as a filter)."""
+        from scipy.signal import lfilter
+
+        a = self.washout_step
+        lag, _ = lfilter([a], [1.0, a - 1.0], dev, zi=[(1.0 - a) * self.az_lag])
+        return dev - lag
+
     def frame(self, u: np.ndarray, out: np.ndarray, future) -> None:
         dt = self.dt
         held = self._hold_inputs(u)
         self.bad_s = self.bad_s + dt if held else 0.0
-        timeout = self.params_row[MPC_PARAMS.row["hold_timeout_s"]]
+        timeout = self.hold_timeout_s
         if not self.fault and self.bad_s > timeout:
             self._latch()
         if self.fault:
             self._fade(out, held)
             return
-        tau = self.cfg.options.reference_tau_s
-        if math.isfinite(tau):
-            self.a_ref += (self.good[_U["az_fps2"]] - self.a_ref) / tau * dt
+        if self.tau_ref_s != math.inf:
+            self.a_ref += (self.good[_AZ_IN] - self.a_ref) / self.tau_ref_s * dt
+        dev = self.good[_AZ_IN] - self.a_ref
+        self.az_lag += (dev - self.az_lag) * self.washout_step
+        self.az_hp = dev - self.az_lag
         self._references(future)
         t0 = self.clock()
         v_pitch = self.pitch.solve((self.r_az,))
@@ -260,15 +294,15 @@ class MpcCueing:
         pitch = self.pitch.advance(v_pitch, dt, pmin, pmax)
         roll = self.roll.advance(v_roll, dt, -rmax, rmax)
         self._commands(out, pitch, roll, 0.0)
-        out[_O["azhf_fps2"]] = 0.0 if v_pitch != v_pitch else -self.cfg.plant.arm_ft * D2R * v_pitch
-        out[_O["amotz_fps2"]] = self.r_az[0]
-        out[_O["err_fps2"]] = self.r_az[0] - out[_O["azhf_fps2"]]
-        out[_O["kp"]] = 0.0
-        out[_O["sc2"]] = self.cfg.mpc.az_gain
-        out[_O["azol_g"]] = out[_O["accel_filt_g"]] = 0.0
-        out[_O["theta_tilt_deg"]] = out[_O["phi_tilt_deg"]] = 0.0
-        out[_O["input_held"]] = 1.0 if held else 0.0
-        out[_O["fault"]] = 0.0
+        azhf = 0.0 if v_pitch != v_pitch else self.cue_per_dps2 * v_pitch
+        out[_AZHF] = azhf
+        out[_AMOTZ] = self.r_az[0]
+        out[_ERR] = self.r_az[0] - azhf
+        out[_KP] = 0.0
+        out[_SC2] = self.az_gain
+        out[_AZOL] = out[_ACCF] = out[_TH_TILT] = out[_PH_TILT] = 0.0
+        out[_HELD] = 1.0 if held else 0.0
+        out[_FAULT] = 0.0
         if self.fail_s > timeout:
             self._latch()
 
@@ -276,14 +310,13 @@ class MpcCueing:
         """Angles, their volts (clamped), the servo model's frame, the command rates (for a fade)."""
         vl = self.volt_limit_v
         angles = (pitch, roll, yaw)
-        for axis, (a_name, v_name) in enumerate((("theta_cmd_deg", "pitch_cmd_v"), ("phi_cmd_deg", "roll_cmd_v"),
-                                                 ("psi_cmd_deg", "yaw_cmd_v"))):
-            out[_O[a_name]] = angles[axis]
-            out[_O[v_name]] = min(max(angles[axis] * self.v_per_deg[axis], -vl), vl)
+        for axis in range(3):
+            out[_ANGLE_OUT[axis]] = angles[axis]
+            out[_VOLT_OUT[axis]] = min(max(angles[axis] * self.v_per_deg[axis], -vl), vl)
             self.cmd_dps[axis] = (angles[axis] - self.cmd[axis]) / self.dt
             self.cmd[axis] = angles[axis]
-        self.pitch.servo_step(out[_O["pitch_cmd_v"]] / self.v_per_deg[0])
-        self.roll.servo_step(out[_O["roll_cmd_v"]] / self.v_per_deg[1])
+        self.pitch.servo_step(out[_VOLT_OUT[0]] / self.v_per_deg[0])
+        self.roll.servo_step(out[_VOLT_OUT[1]] / self.v_per_deg[1])
 
     # ---------------------------------------------------------------- the fault path (the core's)
 
@@ -295,9 +328,8 @@ class MpcCueing:
         """Start the fade at the last command, at its last rate within the fade rate and slow enough
         to stop at neutral (moving toward it) or before the envelope (moving outward)."""
         self.fault = True
-        p = self.params_row
-        dt, vmax = self.dt, p[MPC_PARAMS.row["fade_rate_dps"]]
-        delta = p[MPC_PARAMS.row["fade_accel_dps2"]] * dt
+        dt, vmax = self.dt, self.fade_rate_dps
+        delta = self.fade_accel_dps2 * dt
         for axis in range(3):
             x = self.cmd[axis]
             v = min(max(self.cmd_dps[axis], -vmax), vmax)
@@ -312,9 +344,8 @@ class MpcCueing:
     def _fade(self, out, held: bool) -> None:
         """Each axis to 0 with |rate| <= fade_rate_dps, |rate change| <= fade_accel_dps2 dt, landing
         exactly on 0 (then parked), inside the envelope (``cueing.core._fade``)."""
-        p = self.params_row
-        dt, vmax = self.dt, p[MPC_PARAMS.row["fade_rate_dps"]]
-        delta = p[MPC_PARAMS.row["fade_accel_dps2"]] * dt
+        dt, vmax = self.dt, self.fade_rate_dps
+        delta = self.fade_accel_dps2 * dt
         for axis in range(3):
             if self.parked[axis]:
                 continue
@@ -333,11 +364,10 @@ class MpcCueing:
                 x_new, v_new = min(max(x_new, lo), hi), 0.0
             self.fade_deg[axis], self.fade_dps[axis] = x_new, v_new
         self._commands(out, *self.fade_deg)
-        for name in ("azhf_fps2", "amotz_fps2", "err_fps2", "kp", "sc2", "azol_g", "accel_filt_g", "theta_tilt_deg",
-                     "phi_tilt_deg"):
-            out[_O[name]] = 0.0
-        out[_O["input_held"]] = 1.0 if held else 0.0
-        out[_O["fault"]] = 1.0
+        for slot in (_AZHF, _AMOTZ, _ERR, _KP, _SC2, _AZOL, _ACCF, _TH_TILT, _PH_TILT):
+            out[slot] = 0.0
+        out[_HELD] = 1.0 if held else 0.0
+        out[_FAULT] = 1.0
 
 
 def make(cfg, dt_s: float) -> MpcCueing:

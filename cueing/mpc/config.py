@@ -26,6 +26,7 @@ class MpcConfig:
     moves: int = setting(8, within(1, 400))  # free command moves (move blocking), <= steps
     preview_s: float = setting(0.0, NONNEGATIVE)  # replay only: the history's future as the reference
     az_gain: float = setting(0.5, NONNEGATIVE)  # wanted cab / aircraft a_z deviation
+    az_washout_rad_s: float = setting(1.0, NONNEGATIVE)  # first-order high-pass of the a_z reference (0: none)
     az_weight: float = setting(1.0, NONNEGATIVE)  # on the a_z error, per (ft/s^2)^2
     ay_gain: float = setting(0.5, NONNEGATIVE)  # wanted cab / aircraft a_y
     ay_weight: float = setting(1.0, NONNEGATIVE)  # per (ft/s^2)^2

@@ -148,7 +148,8 @@ class ProxSolver:
         self.prob.settings.verbose = False
         self.prob.settings.initial_guess = (proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT if warm
                                             else proxqp.InitialGuess.NO_INITIAL_GUESS)
-        self.prob.init(qp.h, qp.f, None, None, self.c, qp.lower, qp.upper)
+        self.prob.init(qp.h, qp.f, np.zeros((0, qp.nz)), np.zeros(0), self.c, qp.lower, qp.upper)
+        self.prob.solve()  # a previous result for the warm start (an update before any solve crashes 0.8)
         self._solved = proxqp.QPSolverOutput.PROXQP_SOLVED
 
     def solve(self, f, lower, upper):

@@ -1,16 +1,20 @@
 """Frame time of the MPC cueing algorithm (``algorithm = "mpc"``) in real time beside JSBSim.
 
 One configuration (the default ``[mpc]`` settings, each solver in turn) at 60 Hz over the fc1
-history through ``cueing.host.HostGroup`` with the motion base in the loop. Per solver: the
-whole frame's wall time (the algorithm, its two QPs, the plant and the observer; p50, p99, max
-in ms, the first frame left out) and the QP iterations per solve (mean, max). Target: p99 under
-2 ms. The last line is ``mpc_frame_ms_p99=<ms>`` of the default solver.
+history through ``cueing.host.HostGroup`` with the motion base in the loop, frame by frame. Per
+solver: the whole frame's wall time and its thread CPU time (the algorithm, its two QPs, the
+plant and the observer; p50, p99, max in ms, the first frame left out; the wall time includes
+what other processes take of the cores: the load average is printed), the QP iterations per
+solve (mean, max), the failed solves and the frames solved before any fault latched (a solver
+that keeps failing hands the cab to the fade, whose frames are cheap). Target: p99 under 2 ms.
+The last line is ``mpc_frame_ms_p99=<ms>``, the wall-time p99 of the default solver.
 
     python bench/mpc_speed.py [frames]
 """
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from pathlib import Path
@@ -25,24 +29,28 @@ from cueing.plant import build_plant
 from cueing.systems import ClosedLoop, algorithm, plant
 from cueing.tables import AIRCRAFT_INPUTS, OUTPUTS
 
+OSQP_MAX_ITER = 4000  # ADMM needs far more than the default bound on this problem: once more with this one
 FC1 = Path(__file__).resolve().parents[1] / "maneuvers" / "histories" / "fc1.csv"
 
 
-def frame_times(solver: str, inputs: np.ndarray, dt: float):
-    cfg = CueingConfig(name=solver, algorithm="mpc", mpc=MpcConfig(solver=solver))
+def frame_times(solver: str, inputs: np.ndarray, dt: float, max_iter: int | None = None):
+    m = MpcConfig(solver=solver) if max_iter is None else MpcConfig(solver=solver, max_iter=max_iter)
+    cfg = CueingConfig(name=solver, algorithm="mpc", mpc=m)
     base = build_plant(cfg.plant, dt)
     group = HostGroup(ClosedLoop(algorithm("mpc"), plant("motion-base")), [cfg], dt, base.params[None, :],
                       base.initial_state())
     inst = group.instances[0]
     out = np.zeros((1, 1, OUTPUTS.size))
-    ms = np.zeros(inputs.shape[0])
+    ms, cpu_ms, fault = (np.zeros(inputs.shape[0]) for _ in range(3))
     its = np.zeros((inputs.shape[0], 2))
     for k in range(inputs.shape[0]):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         group.run(inputs[k:k + 1], out)
-        ms[k] = (time.perf_counter() - t0) * 1e3
+        ms[k], cpu_ms[k] = (time.perf_counter() - t0) * 1e3, (time.thread_time() - c0) * 1e3
         its[k] = inst.pitch.iterations, inst.roll.iterations
-    return ms[1:], its[1:], inst.failures
+        fault[k] = out[0, 0, OUTPUTS.row["fault"]]
+    solved = int(np.argmax(fault)) if fault.any() else fault.size
+    return ms[1:], cpu_ms[1:], its[1:solved], inst.failures, solved
 
 
 def main() -> None:
@@ -54,12 +62,18 @@ def main() -> None:
     frame_times("daqp", inputs[:60], dt)  # compile the loop's drivers once
     default = MpcConfig().solver
     p99 = {}
-    for solver in SOLVERS:
-        ms, its, failures = frame_times(solver, inputs, dt)
-        p99[solver] = float(np.percentile(ms, 99))
-        print(f"{solver:10s} frames={ms.size} frame_ms p50={np.percentile(ms, 50):.3f} p99={p99[solver]:.3f} "
-              f"max={ms.max():.3f}  iterations/solve mean={its.mean():.1f} max={its.max():.0f}  failures={failures}",
-              flush=True)
+    print("load average %.2f %.2f %.2f" % os.getloadavg())
+    runs = [(solver, None) for solver in SOLVERS] + [("osqp", OSQP_MAX_ITER)]
+    for solver, max_iter in runs:
+        ms, cpu, its, failures, solved = frame_times(solver, inputs, dt, max_iter)
+        if max_iter is None:
+            p99[solver] = float(np.percentile(ms, 99))
+        label = solver if max_iter is None else f"{solver}/{max_iter}"
+        print(f"{label:10s} frames={ms.size} wall_ms p50={np.percentile(ms, 50):.3f} p99={np.percentile(ms, 99):.3f} "
+              f"max={ms.max():.3f}  cpu_ms p50={np.percentile(cpu, 50):.3f} p99={np.percentile(cpu, 99):.3f}  "
+              f"iterations/solve mean={its.mean():.1f} max={its.max():.0f}  failures={failures}  "
+              f"solved_frames={solved}", flush=True)
+    print("load average %.2f %.2f %.2f" % os.getloadavg())
     print(f"mpc_frame_ms_p99={p99[default]:.3f}")
 
 

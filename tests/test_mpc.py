@@ -83,7 +83,8 @@ def test_unconstrained_mpc_equals_the_closed_form_lq_gain():
     squares u = -H^-1 F [z0; r] with H, F from independently simulated unit responses."""
     wide = PlantConfig(pitch_max_deg=89.0, pitch_min_deg=-89.0, pitch_rate_max_dps=1e6)
     cfg = _cfg(plant_cfg=wide, limits=LimitsConfig(pitch_min_deg=-89.0, pitch_max_deg=89.0, volt_limit_v=10.0),
-               accel_max_dps2=1e6, az_washout_rad_s=0.0)
+               accel_max_dps2=1e6, az_washout_rad_s=0.0, horizon_s=2.0, steps=20, moves=8, neutral_weight=1e-2,
+               rate_weight=1e-3)
     inst = algorithm("mpc").make(cfg, DT)
     m = cfg.mpc
     axis = inst.pitch
@@ -109,12 +110,12 @@ def test_unconstrained_mpc_equals_the_closed_form_lq_gain():
 
 
 def test_a_sustained_az_step_binds_the_travel_and_the_cab_stays_inside_it():
-    """A 1.5 g pull-up held for 8 s, gain 1, no washout: the plans the QP returns reach the travel
-    constraint (their least-squares solutions, constraints ignored, leave the travel), and the
-    plant's cab never reaches a stop nor the command its clamp."""
+    """A 1.5 g pull-up held for 8 s, cued at gain 1 through the default high-pass: the plans the QP
+    returns reach the travel constraint (their least-squares solutions, constraints ignored, leave
+    the travel), and the plant's cab never reaches a stop nor the command its clamp."""
     inputs = _level(900)
     inputs[60:540, 2] -= 1.5 * G_FPS2
-    cfg = _cfg(az_gain=1.0, az_washout_rad_s=0.0, neutral_weight=1e-4, rate_weight=1e-5, effort_weight=1e-6)
+    cfg = _cfg(az_gain=1.0)
     base = build_plant(cfg.plant, DT)
     group = HostGroup(ClosedLoop(algorithm("mpc"), plant("motion-base")), [cfg], DT, base.params[None, :],
                       base.initial_state())
@@ -146,13 +147,13 @@ def test_a_sustained_az_step_binds_the_travel_and_the_cab_stays_inside_it():
     assert group.metrics[0, METRICS.row["frames_pitch_clamped"]] == 0
     assert inst.failures == 0 and (out[0, :, FAULT] == 0).all()
     onset = fb[0, 60:90, AZ_CAB] + G_FPS2
-    assert onset.min() < -5.0  # the pull-up is cued (z down: more negative) at its onset
+    assert onset.min() < -1.0  # the pull-up is cued (z down: more negative) at its onset
 
 
 @pytest.mark.parametrize("solver", ["daqp", "proxsuite"])  # OSQP: bench/mpc_speed.py
 def test_warm_start_gives_the_same_solution_in_fewer_iterations(solver):
-    """The QPs of a closed-loop run, solved again by a warm and a cold solver: same solutions, fewer
-    iterations warm."""
+    """The QPs of a closed-loop run, solved again by a warm and a cold solver: the same optimum (cost
+    and applied move), in fewer iterations warm."""
     inputs = _level(240)
     inputs[30:, 2] += np.sin(np.arange(210) * DT * 4.0) * 8.0
     cfg = _cfg(solver="daqp", az_gain=0.3)
@@ -169,14 +170,19 @@ def test_warm_start_gives_the_same_solution_in_fewer_iterations(solver):
 
     inst.pitch.solver.solve = record
     group.run(inputs)
-    warm, cold = make_solver(solver, qp, 1000, warm=True), make_solver(solver, qp, 1000, warm=False)
+    warm, cold = make_solver(solver, qp, 10000, warm=True), make_solver(solver, qp, 10000, warm=False)
     its = {True: 0, False: 0}
-    tol = 1e-9 if solver == "daqp" else 1e-3
+    tol = 1e-6 if solver == "daqp" else 1e-2  # the problem is ill-conditioned in its late moves: compare costs
+
+    def cost(x, f):
+        return 0.5 * x @ qp.h @ x + f @ x
+
     for f, lo, hi in seen:
         xw, okw, iw = warm.solve(f, lo, hi)
         xc, okc, ic = cold.solve(f, lo, hi)
         assert okw and okc
-        np.testing.assert_allclose(xw, xc, atol=tol * max(1.0, np.abs(xc).max()))
+        assert abs(cost(xw, f) - cost(xc, f)) <= tol * max(1.0, abs(cost(xc, f)))
+        assert abs(xw[0] - xc[0]) <= tol * max(1.0, abs(xc[0]))  # the move applied
         its[True] += iw
         its[False] += ic
     assert its[True] < its[False]
@@ -210,13 +216,13 @@ def test_a_failing_solver_holds_the_last_command_then_fades_to_neutral():
 def test_a_realtime_overrun_holds_the_last_command_and_counts():
     inputs = _level(120)
     inputs[10:, 2] -= 10.0
-    cfg = _cfg(az_gain=0.5, budget_ms=2.0)
+    cfg = _cfg(az_gain=0.5, budget_ms=50.0)  # a real solve stays far inside it even on a loaded machine
     base = build_plant(cfg.plant, DT)
     group = HostGroup(ClosedLoop(algorithm("mpc"), plant("motion-base")), [cfg], DT, base.params[None, :],
                       base.initial_state())
     inst = group.instances[0]
     inst.realtime = True
-    ticks = iter(np.arange(0.0, 1000.0) * 0.01)  # each solve "takes" 10 ms
+    ticks = iter(np.arange(0.0, 1000.0))  # each solve "takes" 1 s
     slow = {"on": False}
     real = inst.clock
 

@@ -92,7 +92,7 @@ _N_IN = INPUTS.size
 class _Axis:
     """One axis: its QP, solver, plan state (c, c_dot) and servo state, frame ZOH."""
 
-    def __init__(self, model, m, cfg, dt_s, lo_deg, hi_deg, rate_dps, terms):
+    def __init__(self, model, m, dt_s, lo_deg, hi_deg, rate_dps, terms):
         self.model = model
         self.pred = predict(model, m.horizon_s, m.steps, m.moves)
         bounds = [("cmd_deg", lo_deg, hi_deg), ("angle_deg", lo_deg, hi_deg),
@@ -168,10 +168,10 @@ class MpcCueing:
             from cueing.errors import ConfigError
 
             raise ConfigError("mpc.limit_margin_deg", f"{g} deg leaves no travel around neutral")
-        self.pitch = _Axis(pitch_model(pl), m, cfg, self.dt, pmin + g, pmax - g, pl.pitch_rate_max_dps - m.rate_margin_dps,
+        self.pitch = _Axis(pitch_model(pl), m, self.dt, pmin + g, pmax - g, pl.pitch_rate_max_dps - m.rate_margin_dps,
                            [("cue_fps2", m.az_weight, True), ("angle_deg", m.neutral_weight, False),
                             ("cmd_rate_dps", m.rate_weight, False)])
-        self.roll = _Axis(roll_model(pl), m, cfg, self.dt, -rmax + g, rmax - g, pl.roll_rate_max_dps - m.rate_margin_dps,
+        self.roll = _Axis(roll_model(pl), m, self.dt, -rmax + g, rmax - g, pl.roll_rate_max_dps - m.rate_margin_dps,
                           [("cue_fps2", m.ay_weight, True), ("p_dps", m.p_weight, True),
                            ("angle_deg", m.neutral_weight, False), ("cmd_rate_dps", m.rate_weight, False)])
         # the references over the horizon and where a preview reads them in ``future``

@@ -21,20 +21,20 @@ class MpcConfig:
     """Horizon, weights, constraints' slack and solver of the MPC cueing algorithm."""
 
     SECTION: ClassVar[str] = "mpc"
-    horizon_s: float = setting(2.0, POSITIVE)  # prediction horizon
-    steps: int = setting(20, within(1, 400))  # prediction steps over the horizon
-    moves: int = setting(8, within(1, 400))  # free command moves (move blocking), <= steps
+    horizon_s: float = setting(10.0, POSITIVE)  # prediction horizon
+    steps: int = setting(40, within(1, 400))  # prediction steps over the horizon
+    moves: int = setting(10, within(1, 400))  # free command moves (move blocking), <= steps
     preview_s: float = setting(0.0, NONNEGATIVE)  # replay only: the history's future as the reference
-    az_gain: float = setting(0.5, NONNEGATIVE)  # wanted cab / aircraft a_z deviation
-    az_washout_rad_s: float = setting(1.0, NONNEGATIVE)  # first-order high-pass of the a_z reference (0: none)
+    az_gain: float = setting(0.03, NONNEGATIVE)  # wanted cab / aircraft a_z deviation
+    az_washout_rad_s: float = setting(0.5, NONNEGATIVE)  # first-order high-pass of the a_z reference (0: none)
     az_weight: float = setting(1.0, NONNEGATIVE)  # on the a_z error, per (ft/s^2)^2
     ay_gain: float = setting(0.5, NONNEGATIVE)  # wanted cab / aircraft a_y
     ay_weight: float = setting(1.0, NONNEGATIVE)  # per (ft/s^2)^2
     p_gain: float = setting(0.15, NONNEGATIVE)  # wanted cab / aircraft roll rate
     p_weight: float = setting(0.01, NONNEGATIVE)  # per (deg/s)^2
     effort_weight: float = setting(1e-3, NONNEGATIVE)  # on the command accelerations, per (deg/s^2)^2 per step
-    neutral_weight: float = setting(1e-2, NONNEGATIVE)  # pull of the predicted angles to neutral, per deg^2
-    rate_weight: float = setting(1e-3, NONNEGATIVE)  # on the predicted command rates, per (deg/s)^2
+    neutral_weight: float = setting(3e-6, NONNEGATIVE)  # pull of the predicted angles to neutral, per deg^2
+    rate_weight: float = setting(1e-5, NONNEGATIVE)  # on the predicted command rates, per (deg/s)^2
     limit_margin_deg: float = setting(0.5, NONNEGATIVE)  # constraints this far inside the command envelope
     rate_margin_dps: float = setting(3.0, NONNEGATIVE)  # constraints this far inside the plant's rate limits
     accel_max_dps2: float = setting(200.0, POSITIVE)  # cab angular acceleration limit, pitch and roll
@@ -42,9 +42,11 @@ class MpcConfig:
     perception: bool = False  # cost through the otolith/canal models the metrics use
     solver: Solver = "daqp"
     max_iter: int = setting(200, within(1, 100000))  # solver iteration bound
-    budget_ms: float = setting(5.0, POSITIVE)  # realtime: a solve longer than this is an overrun
+    budget_ms: float = setting(2.0, POSITIVE)  # realtime: a solve longer than this is an overrun
 
     def __post_init__(self):
         validate(self)
+        if self.perception:
+            raise ConfigError("mpc.perception", "the cost through the otolith/canal models is not available yet")
         if self.moves > self.steps:
             raise ConfigError("mpc.moves", f"must not exceed mpc.steps = {self.steps}, got {self.moves}")

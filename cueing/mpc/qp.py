@@ -32,6 +32,7 @@ from cueing.mpc.model import blocking_matrix
 INF = 1e30  # "no bound", as daqp and OSQP spell infinity
 
 SOLVERS = get_args(Solver)
+PROX_INF = 1e20  # ProxSuite's infinity: a larger bound upsets its infeasibility test
 
 
 class AxisQp:
@@ -145,15 +146,20 @@ class ProxSolver:
         self.prob = proxqp.dense.QP(qp.nz, 0, n_in)
         self.prob.settings.max_iter = max_iter
         self.prob.settings.eps_abs = 1e-6
+        self.prob.settings.eps_primal_inf = 1e-12  # the problem is feasible by construction (the slack)
+        self.prob.settings.eps_dual_inf = 1e-12
         self.prob.settings.verbose = False
         self.prob.settings.initial_guess = (proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT if warm
                                             else proxqp.InitialGuess.NO_INITIAL_GUESS)
-        self.prob.init(qp.h, qp.f, np.zeros((0, qp.nz)), np.zeros(0), self.c, qp.lower, qp.upper)
+        self._lo, self._hi = np.maximum(qp.lower, -PROX_INF), np.minimum(qp.upper, PROX_INF)
+        self.prob.init(qp.h, qp.f, np.zeros((0, qp.nz)), np.zeros(0), self.c, self._lo, self._hi)
         self.prob.solve()  # a previous result for the warm start (an update before any solve crashes 0.8)
         self._solved = proxqp.QPSolverOutput.PROXQP_SOLVED
 
     def solve(self, f, lower, upper):
-        self.prob.update(g=f, l=lower, u=upper)
+        np.maximum(lower, -PROX_INF, out=self._lo)
+        np.minimum(upper, PROX_INF, out=self._hi)
+        self.prob.update(g=f, l=self._lo, u=self._hi)
         self.prob.solve()
         r = self.prob.results
         return r.x, r.info.status == self._solved, int(r.info.iter)

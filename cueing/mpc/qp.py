@@ -145,7 +145,7 @@ class ProxSolver:
         self.c = np.vstack([np.eye(qp.nz), qp.a])
         self.prob = proxqp.dense.QP(qp.nz, 0, n_in)
         self.prob.settings.max_iter = max_iter
-        self.prob.settings.eps_abs = 1e-6
+        self.prob.settings.eps_abs = 1e-9  # the late moves are weakly determined: a tight residual
         self.prob.settings.eps_primal_inf = 1e-12  # the problem is feasible by construction (the slack)
         self.prob.settings.eps_dual_inf = 1e-12
         self.prob.settings.verbose = False

@@ -153,7 +153,8 @@ def test_a_sustained_az_step_binds_the_travel_and_the_cab_stays_inside_it():
 @pytest.mark.parametrize("solver", ["daqp", "proxsuite"])  # OSQP: bench/mpc_speed.py
 def test_warm_start_gives_the_same_solution_in_fewer_iterations(solver):
     """The QPs of a closed-loop run, solved again by a warm and a cold solver: the same optimum (cost
-    and applied move), in fewer iterations warm."""
+    and applied move); daqp (the default) in fewer iterations warm. ProxSuite's warm start does not
+    save iterations at the tight tolerance this problem needs (docs/mpc.md)."""
     inputs = _level(240)
     inputs[30:, 2] += np.sin(np.arange(210) * DT * 4.0) * 8.0
     cfg = _cfg(solver="daqp", az_gain=0.3)
@@ -185,7 +186,8 @@ def test_warm_start_gives_the_same_solution_in_fewer_iterations(solver):
         assert abs(xw[0] - xc[0]) <= tol * max(1.0, abs(xc[0]))  # the move applied
         its[True] += iw
         its[False] += ic
-    assert its[True] < its[False]
+    if solver == "daqp":
+        assert its[True] < its[False] / 2
 
 
 def test_a_failing_solver_holds_the_last_command_then_fades_to_neutral():

@@ -41,6 +41,7 @@ import numpy as np
 
 from cueing.blocks import stop_speed
 from cueing.constants import D2R, G_FPS2
+from cueing.errors import ConfigError
 from cueing.layout import CORE_PARAMS, LANES, O, P, U
 from cueing.mpc.model import pitch_model, predict, roll_model
 from cueing.mpc.qp import AxisQp, make_solver
@@ -106,6 +107,7 @@ class _Axis:
         self.x = np.zeros(self.qp.nz)  # the last solution [u, s]
         self.iterations = 0
         self._next = np.zeros(model.n - 2)
+        self._push = np.zeros(model.n - 2)
 
     def solve(self, refs) -> float:
         """The first move v0 (deg/s^2), or NaN when the solve fails."""
@@ -134,8 +136,8 @@ class _Axis:
         """The servo state over the frame with ``angle_deg`` held (the plant kernel's step)."""
         x = self.z[2:]
         np.dot(self.ad_f, x, out=self._next)
-        x[:] = self._next
-        x += self.bd_f * angle_deg
+        np.multiply(self.bd_f, angle_deg, out=self._push)
+        np.add(self._next, self._push, out=x)
 
 
 class MpcCueing:
@@ -165,8 +167,6 @@ class MpcCueing:
             self.params_row[MPC_PARAMS.row[name]] = v
         g = m.limit_margin_deg
         if not (pmin + g < 0.0 < pmax - g and rmax - g > 0.0):
-            from cueing.errors import ConfigError
-
             raise ConfigError("mpc.limit_margin_deg", f"{g} deg leaves no travel around neutral")
         self.pitch = _Axis(pitch_model(pl), m, self.dt, pmin + g, pmax - g, pl.pitch_rate_max_dps - m.rate_margin_dps,
                            [("cue_fps2", m.az_weight, True), ("angle_deg", m.neutral_weight, False),
@@ -181,6 +181,10 @@ class MpcCueing:
         self.washout_decay = np.exp(-m.az_washout_rad_s * ahead)  # the high-pass's free response
         self.washout_step = m.az_washout_rad_s * self.dt  # Euler: lag += (x - lag) w_w dt
         self.preview_at = np.maximum(np.rint(ahead / self.dt).astype(np.int64) - 1, 0)[ahead <= m.preview_s + 1e-9]
+        if self.preview_at.size:
+            from scipy.signal import lfilter  # a preview only (its import costs ~0.5 s)
+
+            self._lfilter = lfilter
         self.hold_timeout_s, self.tau_ref_s = sf.hold_timeout_s, cfg.options.reference_tau_s
         self.az_gain, self.cue_per_dps2 = m.az_gain, -pl.arm_ft * D2R  # cab a_z deviation per deg/s^2
         self.fade_rate_dps, self.fade_accel_dps2 = sf.fade_rate_dps, sf.fade_accel_dps2
@@ -189,8 +193,8 @@ class MpcCueing:
         self.clock = time.perf_counter
         self.good = np.zeros(n)
         self.held_n = np.zeros(n)
-        self._ok = np.zeros(n, dtype=bool)
-        self._tmp = np.zeros(n)
+        self._ok, self._within = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
+        self._tmp, self._allowed = np.zeros(n), np.zeros(n)
         self.overruns = self.failures = 0
         self.reset_state()
 
@@ -224,13 +228,19 @@ class MpcCueing:
 
     def _hold_inputs(self, u) -> bool:
         """The core's input envelope; True when an input was held this frame."""
-        ok, t = self._ok, self._tmp
+        ok, within, t, allowed = self._ok, self._within, self._tmp, self._allowed
         np.subtract(u, self.good, out=t)
         np.abs(t, out=t)
-        ok[:] = (u >= self.u_min) & (u <= self.u_max) & (t <= self.u_jump * (self.held_n + 1.0))
+        np.add(self.held_n, 1.0, out=allowed)
+        np.multiply(allowed, self.u_jump, out=allowed)
+        np.less_equal(t, allowed, out=ok)  # every comparison with NaN is false: non-finite is held too
+        np.greater_equal(u, self.u_min, out=within)
+        ok &= within
+        np.less_equal(u, self.u_max, out=within)
+        ok &= within
         np.copyto(self.good, u, where=ok)
-        self.held_n[ok] = 0.0
-        self.held_n[~ok] += 1.0
+        self.held_n += 1.0
+        np.copyto(self.held_n, 0.0, where=ok)
         return not ok.all()
 
     def _references(self, future) -> None:
@@ -254,10 +264,8 @@ class MpcCueing:
     def _preview_hp(self, dev: np.ndarray) -> np.ndarray:
         """The a_z high-pass over the future deviations ``dev`` from its state now (the Euler lag
         y[n] = a x[n] + (1 - a) y[n-1] as a filter)."""
-        from scipy.signal import lfilter
-
         a = self.washout_step
-        lag, _ = lfilter([a], [1.0, a - 1.0], dev, zi=[(1.0 - a) * self.az_lag])
+        lag, _ = self._lfilter([a], [1.0, a - 1.0], dev, zi=[(1.0 - a) * self.az_lag])
         return dev - lag
 
     def frame(self, u: np.ndarray, out: np.ndarray, future) -> None:

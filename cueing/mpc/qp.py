@@ -82,14 +82,17 @@ class AxisQp:
         self.lower = np.r_[self.box_lo, np.full(nc, -INF), np.zeros(nc)]
         self.upper = np.r_[self.box_hi, np.zeros(nc), np.full(nc, INF)]
         self._pz = np.zeros(nc)
+        self._fm, self._fr = np.zeros(m), np.zeros(m)
 
     def data(self, z0: np.ndarray, refs) -> None:
         """Fill ``f``, ``lower``, ``upper`` for state ``z0`` and the references ``refs`` (one
         vector per referenced term, in the order of ``terms``)."""
         m, nc = self.m, self.nc
-        np.dot(self.f_z0, z0, out=self.f[:m])
+        np.dot(self.f_z0, z0, out=self._fm)
         for mat, r in zip(self.f_ref, refs):
-            self.f[:m] += mat @ r
+            np.dot(mat, r, out=self._fr)
+            self._fm += self._fr
+        self.f[:m] = self._fm
         np.dot(self.phi_c, z0, out=self._pz)
         b = self.nz
         np.subtract(self.hi_c, self._pz, out=self.upper[b:b + nc])

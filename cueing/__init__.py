@@ -6,7 +6,8 @@ and cached on disk; numba checks a cached kernel against its own source file
 only, not against the kernels it inlines from other files, so the cache lives
 in a folder keyed by a hash of this package's sources
 (``$XDG_CACHE_HOME/flightsim/numba/<hash>``, default ``~/.cache/...``): any
-edit anywhere in ``cueing`` starts a fresh cache instead of running stale code.
+edit in ``cueing`` (but its kernel-free ``HOST_ONLY`` subpackages) starts a
+fresh cache instead of running stale code.
 The serial drivers compiled at install (``cueing.aot``) carry the same hash
 and are used only while it matches.
 
@@ -27,14 +28,20 @@ from pathlib import Path
 
 KEEP_CACHES = 3
 KEEP_RECENT_S = 3600.0
+HOST_ONLY = ("mpc",)
+"""Subpackages without numba kernels (host algorithms, ``cueing.systems.HostAlgorithm``): left out of
+the digest, so that tuning one does not recompile every kernel. A kernel there would need its removal."""
 
 
 @functools.cache
 def source_digest() -> str:
-    """sha256 (hex) of every ``cueing`` source file: keys the numba cache and the compiled drivers."""
+    """sha256 (hex) of every ``cueing`` source file but ``HOST_ONLY``'s: keys the numba cache and the
+    compiled drivers."""
     digest = hashlib.sha256()
-    for path in sorted(Path(__file__).resolve().parent.rglob("*.py")):
-        digest.update(path.read_bytes())
+    root = Path(__file__).resolve().parent
+    for path in sorted(root.rglob("*.py")):
+        if path.relative_to(root).parts[0] not in HOST_ONLY:
+            digest.update(path.read_bytes())
     return digest.hexdigest()
 
 

@@ -87,3 +87,22 @@ def test_expm_without_a_writable_cache_just_computes(tmp_path, monkeypatch):
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(blocker))
     x = np.array([[0.0, 1.0], [-4.0, -0.4]])
     assert B.expm(x).tobytes() == scipy.linalg.expm(x).tobytes()
+
+
+def test_the_subpackages_left_out_of_the_cache_key_hold_no_kernels():
+    """cueing.HOST_ONLY is outside the digest: safe only while nothing there defines a numba kernel (calling
+    one defined elsewhere is fine: its source is in the digest)."""
+    import ast
+    from pathlib import Path
+
+    import cueing
+
+    root = Path(cueing.__file__).parent
+    for sub in cueing.HOST_ONLY:
+        files = sorted((root / sub).rglob("*.py"))
+        assert files, sub
+        for path in files:
+            for node in ast.walk(ast.parse(path.read_text())):
+                names = ([a.name for a in node.names] if isinstance(node, ast.Import)
+                         else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+                assert not any(n.split(".")[0] == "numba" for n in names), f"{path.relative_to(root)} imports numba"

@@ -41,5 +41,5 @@ def test_readme_examples_run_after_making_their_placeholders(tmp_path, monkeypat
         _run(line, capsys)
     for made in ("fc2.json", "runs/final.mcap", "runs/fc1_cw-1.mcap", "from_flight.csv",
                  "runs/final.csv", "fc2.png", "out.mcap", "cmds.csv", "chirp.csv", "omct/omct.csv", "omct/omct.png",
-                 "best.toml"):
+                 "best.toml", "mpc.png", "mpc.toml"):
         assert (tmp_path / made).is_file(), made

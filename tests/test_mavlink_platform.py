@@ -230,3 +230,28 @@ def test_cli_platform_argument_errors(capsys):
     assert main(["platform", "--listen", "udpin:127.0.0.1:14600", "--plant", "wobbly"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 3 and all(line.startswith("flightsim: error:") for line in err)
+
+
+def test_the_mpc_flies_the_networked_base_as_it_flies_the_in_process_plant(server):
+    """A host algorithm on the host plant (cueing.host.HostPlantLoop): the MPC's commands on a clean link
+    equal its commands with the in-process plant, to the wire's float32."""
+    from cueing.host import HostGroup, host_loop
+    from cueing.systems import algorithm
+
+    cfg = load_config("mpc", ["plant.sensor.noise_v_rms=0"])
+    u = inputs(3.0)
+    plant = build_plant(cfg.plant, DT)
+    ref, ref_fb = np.zeros((1, len(u), N_OUTPUTS)), np.zeros((1, len(u), N_OUT))
+    HostGroup(host_loop(algorithm("mpc")), [cfg], DT, plant.params[None], plant.initial_state()).run(u, ref, ref_fb)
+    c = NetworkedPlant(f"udpout:127.0.0.1:{server[0]}", cfg, DT)
+    step = flown_by(c, compile_params(cfg, DT)[None]).closed_loop_chunk
+    c.connect()
+    try:
+        net, net_fb = run(step, u)
+    finally:
+        c.close()
+    assert c.report.frames_without_feedback == 0 and c.report.events == []
+    assert np.abs(ref[0, :, TH]).max() > 0.3                       # the MPC moves the cab
+    assert np.allclose(net[:, [TH, PH, PS]], ref[0][:, [TH, PH, PS]], atol=1e-4, rtol=0)
+    assert np.allclose(net_fb[:, :4], ref_fb[0][:, :4], atol=1e-4, rtol=0)
+    assert_in_envelope(net)

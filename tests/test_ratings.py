@@ -3,9 +3,11 @@ stored in the recording's metadata without touching its data, gathered by `fligh
 the table the validation reads; `flightsim experiment` flies a plan in its seeded order, blind."""
 
 import csv
+import os
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -225,6 +227,8 @@ def test_experiment_flies_the_plan_in_its_seeded_order_blind_and_rated(tmp_path)
     ('configs = ["final", "nope"]\n', "configs[1] 'nope': "),
     ('configs = ["final"]\nduration_s = -2.0\n', "duration_s: must lie in (0, 36000] s"),
     ('configs = ["final"\n', "not valid TOML"),
+    ('configs = ["final"]\npilot = "robot"\n', "pilot: must be one of scripted, stick, keys, got 'robot'"),
+    ('configs = ["final"]\nstick_config = "s.toml"\n', "stick_config: sets up pilot = \"stick\""),
 ])
 def test_a_bad_plan_is_one_line_naming_the_file_and_key(tmp_path, text, message):
     plan = tmp_path / "p.toml"
@@ -247,3 +251,26 @@ def test_fly_rate_asks_after_the_flight_and_stores_in_its_recording(tmp_path):
 def test_fly_rate_refuses_several_configurations(tmp_path):
     r = _cli("fly", "fc1", "-c", "final", "-c", "fc1/cw-1", "--rate", "--out", tmp_path)
     assert r.returncode == 2 and "--rate: the pilot rates one configuration a flight" in r.stderr
+
+
+def test_an_experiment_with_pilot_keys_is_flown_by_the_person_at_the_wall_clock(tmp_path):
+    """pilot = "keys": the session's flight has the person's hands (no key pressed: the stick centred, the
+    throttle at the trim, where the scripted pilot would move them) and runs in real time."""
+    plan = tmp_path / "person.toml"
+    plan.write_text('configs = ["fc1/af1-1"]\nduration_s = 5.0\npilot = "keys"\n')
+    env = {**os.environ, "SDL_VIDEODRIVER": "dummy", "SDL_AUDIODRIVER": "dummy", "XDG_CONFIG_HOME": str(tmp_path)}
+    t0 = time.monotonic()
+    r = subprocess.run([sys.executable, "-m", "flightsim.cli", "experiment", str(plan), "--quiet"],
+                       input="\n".join(GOOD) + "\n", capture_output=True, text=True, cwd=tmp_path, timeout=300, env=env)
+    assert r.returncode == 0, r.stderr
+    assert time.monotonic() - t0 > 5.0                         # the wall clock's pace
+    import json
+
+    from mcap.reader import make_reader
+
+    with open(tmp_path / "person" / "flight-01.mcap", "rb") as f:
+        ctl = [json.loads(m.data) for _, _, m in make_reader(f).iter_messages(topics=["/pilot/controls"])]
+    after = [c for c in ctl if c["t_s"] > 3.5]               # past the settle, the hands are the person's
+    assert len(after) > 60 and all(c["pitch_stick"] == 0.0 and c["roll_stick"] == 0.0 for c in after)
+    assert len({c["throttle"] for c in after}) == 1
+    assert metadata(tmp_path / "person" / "flight-01.mcap")[RECORD]["overall"] == "1"

@@ -40,10 +40,12 @@ class Plan:
     seed: int | None = None
     set: list[str] = field(default_factory=list)
     realtime: bool = False
+    pilot: str = "scripted"  # who flies (fly --pilot): a person with "stick" or "keys", at the wall clock's pace
+    stick_config: str | None = None  # --pilot stick's settings file (fly --stick-config), beside the plan
 
 
 _TYPES = {"configs": list, "scenario": str, "order_seed": int, "duration_s": (int, float), "seed": int, "set": list,
-          "realtime": bool}
+          "realtime": bool, "pilot": str, "stick_config": str}
 
 
 def read_plan(path: Path) -> Plan:
@@ -74,11 +76,19 @@ def read_plan(path: Path) -> Plan:
             raise FlightsimError(f"{path}: {key}: must be zero or positive, got {data[key]}")
     if "duration_s" in data:
         data["duration_s"] = float(data["duration_s"])
+    from flightsim.pilot.session import PILOTS
+
+    if data.get("pilot", "scripted") not in PILOTS:
+        raise FlightsimError(f"{path}: pilot: must be one of {', '.join(PILOTS)}, got {data['pilot']!r}")
+    if "stick_config" in data and data.get("pilot") != "stick":
+        raise FlightsimError(f"{path}: stick_config: sets up pilot = \"stick\"; give that too")
     plan = Plan(**data)
     # configuration files are named relative to the plan
     plan.configs = [_beside(path, c) if c.endswith(".toml") else c for c in plan.configs]
     if plan.scenario.endswith(".toml"):
         plan.scenario = _beside(path, plan.scenario)
+    if plan.stick_config is not None:
+        plan.stick_config = _beside(path, plan.stick_config)
     return plan
 
 
@@ -140,13 +150,20 @@ def _fly_and_rate(sc, cfg, path: Path, plan: Plan, plan_file: Path, i: int, n: i
     from flightsim.cli.fly import _fly
     from flightsim.fly.loop import Flight
     from flightsim.interrupts import Stopped
+    from flightsim.pilot.session import PilotSession
     from flightsim.ratings.ask import ask
     from flightsim.ratings.scale import RECORD
     from flightsim.ratings.store import EXPERIMENT, add_records, rated
 
     print(f"flightsim: configuration {i + 1} of {n}", file=sys.stderr, flush=True)
-    flight = Flight(sc, [cfg])
-    rec, written = _fly(flight, [path], plan.realtime, quiet, (KeyboardInterrupt, Stopped))
+    stick = Path(plan.stick_config) if plan.stick_config else None
+    session = PilotSession(plan.pilot, stick, None, None)  # a person flies with the director window
+    try:
+        flight = Flight(sc, [cfg], visual=session.visual)
+        rec, written = _fly(flight, [path], plan.realtime or session.realtime, quiet, (KeyboardInterrupt, Stopped),
+                            hands=session.make_hands(flight))
+    finally:
+        session.close()
     if rec.interrupt is not None:
         raise rec.interrupt
     if not written:

@@ -50,12 +50,12 @@ def sweep(seeds, out: Path):
 
 
 def means(rows):
-    """(condition, config) -> metric -> mean over the seeds."""
+    """(scenario, config) -> metric -> mean over the seeds."""
     by: dict = {}
     for r in rows:
         if r["status"] != "ok":
             raise SystemExit(f"{r['config']} on {r['source']}: {r['error']}")
-        by.setdefault((r["condition"], r["config"]), []).append(r)
+        by.setdefault((r["source"].split(":")[1], r["config"]), []).append(r)  # "scenario:fc1:seed=3"
     return {k: {m: float(np.mean([float(r[m]) for r in v])) for m, _, _ in COLUMNS} | {"n": len(v)}
             for k, v in by.items()}
 

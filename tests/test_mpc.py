@@ -312,3 +312,24 @@ def test_every_output_slot_is_written_each_frame():
                              ("phi_cmd_deg", "roll_cmd_v", cfg.plant.roll_v_per_deg)):
         assert o[OUTPUTS.row[volt]] == o[OUTPUTS.row[angle]] * vpd and o[OUTPUTS.row[angle]] != 0.0
     assert dataclasses.replace(cfg).algorithm == "mpc"
+
+
+def test_the_mpc_reports_the_measured_cab_a_z_as_the_thesis_core_does():
+    """accel_filt_g (what the plots' sensed trace and the command-vs-measured metrics read): for the MPC as for
+    the thesis core the low-passed accelerometer deviation, so over a flight it follows the cab's true a_z
+    deviation (scaled by the accelerometer's volts per g times accel.g_per_v), not a flat zero."""
+    from pathlib import Path
+
+    from cueing.presets import load_config
+    from flightsim.replay import replay
+    from maneuvers.io import read_history
+
+    history = read_history(Path(__file__).resolve().parents[1] / "maneuvers" / "histories" / "fc1.csv")
+    (table,), _ = replay(history, [load_config("mpc")])
+    filt = table["accel_filt_g"]
+    cab_g = -(table["az_cab_fps2"] + 32.174) / 32.174          # the cab's true a_z deviation, g, up positive
+    cfg = load_config("mpc")
+    scale = cfg.plant.sensor.sensitivity_v_per_g * cfg.accel.g_per_v
+    assert np.corrcoef(filt, cab_g)[0, 1] < -0.8               # down positive: a pull-up reads negative
+    slope = np.polyfit(cab_g, filt, 1)[0]
+    assert slope == pytest.approx(-scale, rel=0.2)               # its scale: volts per g, times g per volt

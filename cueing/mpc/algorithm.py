@@ -77,7 +77,7 @@ BASES = dict(params=P[0] // LANES, inputs=U[0] // LANES, outputs=O[0] // LANES) 
 
 _U = INPUTS.row
 _O = OUTPUTS.row
-_AZ_IN, _AY_IN, _P_IN = (_U[n] for n in ("az_fps2", "ay_fps2", "p_dps"))
+_AZ_IN, _AY_IN, _P_IN, _ACCV_IN = (_U[n] for n in ("az_fps2", "ay_fps2", "p_dps", "accel_meas_v"))
 _ANGLE_OUT = tuple(_O[n] for n in ("theta_cmd_deg", "phi_cmd_deg", "psi_cmd_deg"))
 _VOLT_OUT = tuple(_O[n] for n in ("pitch_cmd_v", "roll_cmd_v", "yaw_cmd_v"))
 (_AZHF, _AMOTZ, _ERR, _KP, _SC2, _AZOL, _ACCF, _TH_TILT, _PH_TILT, _HELD, _FAULT) = (_O[n] for n in (
@@ -180,6 +180,10 @@ class MpcCueing:
         ahead = np.arange(1, m.steps + 1) * h
         self.washout_decay = np.exp(-m.az_washout_rad_s * ahead)  # the high-pass's free response
         self.washout_step = m.az_washout_rad_s * self.dt  # Euler: lag += (x - lag) w_w dt
+        # the measured cab a_z as the thesis core reports it (accel_filt_g: g, down positive, its
+        # heave.accel_lp_rad_s low-pass, accel.g_per_v), from the accelerometer at engage as the bias
+        self.g_per_v = cfg.accel.g_per_v
+        self.acc_lp_step = 1.0 - math.exp(-cfg.heave.accel_lp_rad_s * self.dt)
         self.preview_at = np.maximum(np.rint(ahead / self.dt).astype(np.int64) - 1, 0)[ahead <= m.preview_s + 1e-9]
         if self.preview_at.size:
             from scipy.signal import lfilter  # a preview only (its import costs ~0.5 s)
@@ -204,6 +208,7 @@ class MpcCueing:
         self.a_ref = -G_FPS2
         self.az_lag = 0.0  # the a_z high-pass's low-passed part
         self.az_hp = 0.0
+        self.acc_filt_g = 0.0
         self.bad_s = self.fail_s = 0.0
         self.fault = False
         self.fade_deg = [0.0, 0.0, 0.0]
@@ -223,6 +228,7 @@ class MpcCueing:
         ok = (u >= self.u_min) & (u <= self.u_max)
         self.good[ok] = u[ok]
         self.a_ref = self.good[_U["az_fps2"]]
+        self.acc_bias_v = self.good[_ACCV_IN]
 
     # ---------------------------------------------------------------- the frame
 
@@ -281,6 +287,8 @@ class MpcCueing:
         if self.tau_ref_s != math.inf:
             self.a_ref += (self.good[_AZ_IN] - self.a_ref) / self.tau_ref_s * dt
         dev = self.good[_AZ_IN] - self.a_ref
+        accz_g = -(self.good[_ACCV_IN] - self.acc_bias_v) * self.g_per_v
+        self.acc_filt_g += (accz_g - self.acc_filt_g) * self.acc_lp_step
         self.az_lag += (dev - self.az_lag) * self.washout_step
         self.az_hp = dev - self.az_lag
         self._references(future)
@@ -308,7 +316,8 @@ class MpcCueing:
         out[_ERR] = self.r_az[0] - azhf
         out[_KP] = 0.0
         out[_SC2] = self.az_gain
-        out[_AZOL] = out[_ACCF] = out[_TH_TILT] = out[_PH_TILT] = 0.0
+        out[_ACCF] = self.acc_filt_g
+        out[_AZOL] = out[_TH_TILT] = out[_PH_TILT] = 0.0
         out[_HELD] = 1.0 if held else 0.0
         out[_FAULT] = 0.0
         if self.fail_s > timeout:

@@ -25,7 +25,7 @@ class MpcConfig:
     steps: int = setting(40, within(1, 400))  # prediction steps over the horizon
     moves: int = setting(10, within(1, 400))  # free command moves (move blocking), <= steps
     preview_s: float = setting(0.0, NONNEGATIVE)  # replay only: the history's future as the reference
-    az_gain: float = setting(0.03, NONNEGATIVE)  # wanted cab / aircraft a_z deviation
+    az_gain: float = setting(0.01, NONNEGATIVE)  # wanted cab / aircraft a_z deviation (its high-passed part)
     az_washout_rad_s: float = setting(0.5, NONNEGATIVE)  # first-order high-pass of the a_z reference (0: none)
     az_weight: float = setting(1.0, NONNEGATIVE)  # on the a_z error, per (ft/s^2)^2
     ay_gain: float = setting(0.5, NONNEGATIVE)  # wanted cab / aircraft a_y

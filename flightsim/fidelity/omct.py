@@ -220,13 +220,16 @@ def bode_compare(series: dict, file, test: str = "heave", title: str = "") -> No
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from matplotlib.ticker import MultipleLocator
+
     spec = {t.name: t for t in TESTS}[test]
     fig, (ax_g, ax_p) = plt.subplots(2, 1, figsize=(6.4, 6), sharex=True, constrained_layout=True)
     for label, rows in series.items():
         sel = [r for r in rows if r["test"] == test]
         w = np.array([r["omega_rad_s"] for r in sel])
         g = np.array([r["gain"] if r["gain"] > 0.0 else np.nan for r in sel])
-        ph = np.array([r["phase_deg"] for r in sel])
+        # unwrapped from the highest frequency down (a washout's lead passes +180 deg below its break)
+        ph = np.degrees(np.unwrap(np.radians([r["phase_deg"] for r in sel])[::-1]))[::-1]
         lim = np.array([r["limited"] for r in sel], dtype=bool)
         (line,) = ax_g.loglog(w, g, "o-", lw=1.2, label=label)
         ax_p.semilogx(w, ph, "o-", lw=1.2, color=line.get_color())
@@ -236,9 +239,8 @@ def bode_compare(series: dict, file, test: str = "heave", title: str = "") -> No
     ax_g.set_title(spec.title, fontsize=10)
     ax_g.set_ylabel(f"gain: {spec.gain_label}", fontsize=8)
     ax_g.legend(fontsize=8)
-    ax_p.set_ylim(-180, 180)
-    ax_p.set_yticks(range(-180, 181, 90))
-    ax_p.set_ylabel("phase (deg)")
+    ax_p.yaxis.set_major_locator(MultipleLocator(90))
+    ax_p.set_ylabel("phase (deg, unwrapped)")
     ax_p.set_xlabel("frequency (rad/s)")
     for ax in (ax_g, ax_p):
         ax.grid(True, which="both", alpha=0.3)

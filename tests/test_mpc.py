@@ -333,3 +333,19 @@ def test_the_mpc_reports_the_measured_cab_a_z_as_the_thesis_core_does():
     assert np.corrcoef(filt, cab_g)[0, 1] < -0.8               # down positive: a pull-up reads negative
     slope = np.polyfit(cab_g, filt, 1)[0]
     assert slope == pytest.approx(-scale, rel=0.2)               # its scale: volts per g, times g per volt
+
+
+def test_fly_with_the_mpc_reports_its_solves_and_keeps_the_cab_off_its_stops(tmp_path):
+    """flightsim fly fc1 -c mpc: the flight's summary carries the MPC's solves over budget and failed
+    (none failed on this clean flight; not in real time, so none can be over its budget) and no frame at a limit."""
+    import json
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "-m", "flightsim.cli", "fly", "fc1", "-c", "mpc", "--duration", "20",
+                        "--no-plot", "--json", "--out", str(tmp_path / "m.mcap")], capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr
+    (c,) = json.loads(r.stdout)["cueing"]
+    assert c["config"] == "mpc" and c["solve_failures"] == 0 and c["solve_overruns"] == 0
+    assert c["limit_time_frac"] == 0.0 and 0.1 < c["max_abs_theta_cmd_deg"] < 10.0

@@ -178,6 +178,9 @@ def fly_cmd(
                            "blocks_dropped": view.dropped}
     if realtime:
         summary["realtime"] = {"overruns": rec.overruns, "jitter_ms_rms": rec.jitter_ms}
+    if flight.host is not None and "platform" not in links:  # a host algorithm's solves (the MPC's QPs)
+        for row, inst in zip(summary["cueing"], flight.host.instances):
+            row["solve_overruns"], row["solve_failures"] = inst.overruns, inst.failures
     summary["wall_s"] = rec.wall_s
     plots = []
     if plot_dir is not None and rec.n > 1 and rec.interrupt is None:   # an interrupted flight draws no plots
@@ -326,6 +329,10 @@ def _print_summary(s: dict) -> None:
     if "realtime" in s:
         r = s["realtime"]
         con.print(f"realtime: {r['overruns']} frame overruns, start-time jitter {r['jitter_ms_rms']:.2f} ms RMS")
+    for c in s["cueing"]:
+        if "solve_overruns" in c:
+            con.print(f"{c['config']}: {c['solve_overruns']} solves over their budget, {c['solve_failures']} failed "
+                      "(each held the last command; a run of them longer than safety.hold_timeout_s fades)")
     if "pilot" in s:
         p = s["pilot"]
         lost = "" if p["lost_at_s"] is None else f"; lost at {p['lost_at_s']:.2f} s, its last input held"

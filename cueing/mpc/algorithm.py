@@ -17,6 +17,12 @@ References (cab cues wanted), over the horizon's samples j = 1 .. steps (t_k + j
            from the engage value (the thesis core's options.reference = "engage": the first good
            a_z, re-centred by forward Euler with options.reference_tau_s);
     roll   r_ay = ay_gain a_y,  r_p = p_gain p.
+Perception (``mpc.perception``): the pitch a_z error and the roll p error are weighed after the
+metrics' perception models (``cueing.perception``): the otolith H_oto on the cab's predicted a_z
+deviation (the model's state augmented, ``cueing.mpc.model.perceive``) and on r_az; the canal H_scc
+on p_cab and on r_p. A reference's filter state steps each frame with its value now held over the
+frame; over the horizon it is H's ZOH discretisation at the MPC step on [r now, r_1 .. r_steps]
+(``_PerceivedReference``), the same discrete filter as the cab's.
 Causal prediction: the inputs held from this frame on, so r_ay and r_p are held and r_az is the
 high-pass's free response r_az(t_k) exp(-w_w j h). With ``mpc.preview_s > 0`` and ``future``
 given (a replay), the history's own future through the same high-pass, up to preview_s ahead
@@ -43,9 +49,11 @@ from cueing.blocks import stop_speed
 from cueing.constants import D2R, G_FPS2
 from cueing.errors import ConfigError
 from cueing.layout import CORE_PARAMS, LANES, O, P, U
-from cueing.mpc.model import pitch_model, predict, roll_model
+from cueing.mpc.model import perceive, pitch_model, predict, roll_model
 from cueing.mpc.qp import AxisQp, make_solver
 from cueing.params import compile_params
+from cueing.perception import CANAL, OTOLITH
+from cueing.plant.build import zoh
 from cueing.systems import HostAlgorithm, register
 from cueing.tables import AIRCRAFT_INPUTS, COMMANDS, INPUTS, OUTPUTS, Region
 
@@ -140,6 +148,49 @@ class _Axis:
         np.add(self._next, self._push, out=x)
 
 
+class _PerceivedReference:
+    """A reference r through the perception model ``tf`` = (num, den) in s, with its filter state x
+    (realisation x' = A x + B r, y = C x + D r, ``cueing.perception.state_space``). Over the
+    horizon, with (Ah, Bh) = ZOH(A, B) at the step h and r_0 the reference now:
+    y_j = C x_j + D r_j, x_{j+1} = Ah x_j + Bh r_j, condensed to Y = Phi x + T [r_0, r_1 .. r_N];
+    each frame x steps with ZOH(A, B) at dt and r_0 held."""
+
+    def __init__(self, tf, h_s: float, steps: int, dt_s: float):
+        from cueing.perception import state_space
+
+        a, b, c, d = state_space(tf)
+        ah, bh = zoh(a, b, h_s)
+        k = a.shape[0]
+        powers = [np.eye(k)]
+        for _ in range(steps):
+            powers.append(ah @ powers[-1])
+        self.phi = np.array([c[0] @ powers[j] for j in range(1, steps + 1)])
+        self.t = np.zeros((steps, steps + 1))
+        for j in range(1, steps + 1):
+            for i in range(j):
+                self.t[j - 1, i] = c[0] @ powers[j - 1 - i] @ bh[:, 0]
+            self.t[j - 1, j] = d[0, 0]
+        self.ad, bd = zoh(a, b, dt_s)
+        self.bd = bd[:, 0]
+        self.x = np.zeros(k)
+        self.out = np.zeros(steps)  # the perceived reference over the horizon
+        self._r, self._tmp = np.zeros(steps + 1), np.zeros(steps)
+        self._next, self._push = np.zeros(k), np.zeros(k)
+
+    def horizon(self, r_now: float, r: np.ndarray) -> None:
+        """``out`` = the perceived reference at samples 1 .. N from ``r_now`` and ``r`` (samples 1 .. N)."""
+        self._r[0] = r_now
+        self._r[1:] = r
+        np.dot(self.phi, self.x, out=self.out)
+        np.dot(self.t, self._r, out=self._tmp)
+        self.out += self._tmp
+
+    def step(self, r_now: float) -> None:
+        np.dot(self.ad, self.x, out=self._next)
+        np.multiply(self.bd, r_now, out=self._push)
+        np.add(self._next, self._push, out=self.x)
+
+
 class MpcCueing:
     """One configuration's MPC instance (``HostAlgorithm`` protocol: ``params_row``, ``reset``, ``frame``)."""
 
@@ -168,15 +219,26 @@ class MpcCueing:
         g = m.limit_margin_deg
         if not (pmin + g < 0.0 < pmax - g and rmax - g > 0.0):
             raise ConfigError("mpc.limit_margin_deg", f"{g} deg leaves no travel around neutral")
-        self.pitch = _Axis(pitch_model(pl), m, self.dt, pmin + g, pmax - g, pl.pitch_rate_max_dps - m.rate_margin_dps,
-                           [("cue_fps2", m.az_weight, True), ("angle_deg", m.neutral_weight, False),
+        pitch, roll, az_term, p_term = pitch_model(pl), roll_model(pl), "cue_fps2", "p_dps"
+        h = m.horizon_s / m.steps
+        self.perception = m.perception
+        if m.perception:
+            az_term, p_term = "cue_perceived_fps2", "p_perceived_dps"
+            pitch, roll = perceive(pitch, "cue_fps2", OTOLITH, az_term), perceive(roll, "p_dps", CANAL, p_term)
+            self.az_perceived = _PerceivedReference(OTOLITH, h, m.steps, self.dt)
+            self.p_perceived = _PerceivedReference(CANAL, h, m.steps, self.dt)
+        self.pitch = _Axis(pitch, m, self.dt, pmin + g, pmax - g, pl.pitch_rate_max_dps - m.rate_margin_dps,
+                           [(az_term, m.az_weight, True), ("angle_deg", m.neutral_weight, False),
                             ("cmd_rate_dps", m.rate_weight, False)])
-        self.roll = _Axis(roll_model(pl), m, self.dt, -rmax + g, rmax - g, pl.roll_rate_max_dps - m.rate_margin_dps,
-                          [("cue_fps2", m.ay_weight, True), ("p_dps", m.p_weight, True),
+        self.roll = _Axis(roll, m, self.dt, -rmax + g, rmax - g, pl.roll_rate_max_dps - m.rate_margin_dps,
+                          [("cue_fps2", m.ay_weight, True), (p_term, m.p_weight, True),
                            ("angle_deg", m.neutral_weight, False), ("cmd_rate_dps", m.rate_weight, False)])
         # the references over the horizon and where a preview reads them in ``future``
         self.r_az, self.r_ay, self.r_p = (np.zeros(m.steps) for _ in range(3))
-        h = m.horizon_s / m.steps
+        if m.perception:
+            self.pitch_refs, self.roll_refs = (self.az_perceived.out,), (self.r_ay, self.p_perceived.out)
+        else:
+            self.pitch_refs, self.roll_refs = (self.r_az,), (self.r_ay, self.r_p)
         ahead = np.arange(1, m.steps + 1) * h
         self.washout_decay = np.exp(-m.az_washout_rad_s * ahead)  # the high-pass's free response
         self.washout_step = m.az_washout_rad_s * self.dt  # Euler: lag += (x - lag) w_w dt
@@ -186,7 +248,7 @@ class MpcCueing:
 
             self._lfilter = lfilter
         self.hold_timeout_s, self.tau_ref_s = sf.hold_timeout_s, cfg.options.reference_tau_s
-        self.az_gain, self.cue_per_dps2 = m.az_gain, -pl.arm_ft * D2R  # cab a_z deviation per deg/s^2
+        self.az_gain, self.p_gain, self.cue_per_dps2 = m.az_gain, m.p_gain, -pl.arm_ft * D2R  # cab a_z deviation per deg/s^2
         self.fade_rate_dps, self.fade_accel_dps2 = sf.fade_rate_dps, sf.fade_accel_dps2
         self.realtime = False
         self.budget_s = m.budget_ms * 1e-3
@@ -204,6 +266,9 @@ class MpcCueing:
         self.a_ref = -G_FPS2
         self.az_lag = 0.0  # the a_z high-pass's low-passed part
         self.az_hp = 0.0
+        if self.perception:
+            self.az_perceived.x[:] = 0.0
+            self.p_perceived.x[:] = 0.0
         self.bad_s = self.fail_s = 0.0
         self.fault = False
         self.fade_deg = [0.0, 0.0, 0.0]
@@ -284,9 +349,15 @@ class MpcCueing:
         self.az_lag += (dev - self.az_lag) * self.washout_step
         self.az_hp = dev - self.az_lag
         self._references(future)
+        if self.perception:
+            r_az_now, r_p_now = self.az_gain * self.az_hp, self.p_gain * self.good[_P_IN]
+            self.az_perceived.horizon(r_az_now, self.r_az)
+            self.p_perceived.horizon(r_p_now, self.r_p)
+            self.az_perceived.step(r_az_now)
+            self.p_perceived.step(r_p_now)
         t0 = self.clock()
-        v_pitch = self.pitch.solve((self.r_az,))
-        v_roll = self.roll.solve((self.r_ay, self.r_p))
+        v_pitch = self.pitch.solve(self.pitch_refs)
+        v_roll = self.roll.solve(self.roll_refs)
         overrun = self.realtime and self.clock() - t0 > self.budget_s
         failed = (v_pitch != v_pitch) or (v_roll != v_roll)
         if overrun:

@@ -39,14 +39,12 @@ class MpcConfig:
     rate_margin_dps: float = setting(3.0, NONNEGATIVE)  # constraints this far inside the plant's rate limits
     accel_max_dps2: float = setting(200.0, POSITIVE)  # cab angular acceleration limit, pitch and roll
     slack_weight: float = setting(1e4, POSITIVE)  # on the squared constraint slack (a solve never fails)
-    perception: bool = False  # cost through the otolith/canal models the metrics use
+    perception: bool = False  # a_z and p errors weighed after the otolith/canal models the metrics use
     solver: Solver = "daqp"
     max_iter: int = setting(200, within(1, 100000))  # solver iteration bound
     budget_ms: float = setting(2.0, POSITIVE)  # realtime: a solve longer than this is an overrun
 
     def __post_init__(self):
         validate(self)
-        if self.perception:
-            raise ConfigError("mpc.perception", "the cost through the otolith/canal models is not available yet")
         if self.moves > self.steps:
             raise ConfigError("mpc.moves", f"must not exceed mpc.steps = {self.steps}, got {self.moves}")

@@ -19,6 +19,15 @@ z_{j+1} = Ad z_j + Bd v_j. Outputs (rows of ``OUTPUTS``, each a row vector on z)
               a_y > 0 is cued by phi > 0),
     (roll only) p_dps = phi' (the cab roll rate cue).
 
+Perception (``mpc.perception``, ``perceive``): an output y = C_y z through a perception model
+H(s) (``cueing.perception``; realisation x_f' = A_f x_f + B_f y, y_p = C_f x_f + D_f y) appends x_f
+to the state. Its input is held over each step like the reference it is compared with, so at the
+step h (and at the frame dt, for the observer) x_f steps with (A_fd, B_fd) = ZOH(A_f, B_f):
+
+    [z; x_f]_{j+1} = [Ad 0; B_fd C_y A_fd] [z; x_f]_j + [Bd; 0] v_j,   y_p = D_f C_y z + C_f x_f,
+
+the discrete filter H_d(q) of H(s) applied to the sampled y.
+
 Move blocking: ``moves`` free values of v over the ``steps`` steps, block b holding v over steps
 edges[b] .. edges[b+1]-1 (``block_edges``: the first blocks one step long, the later ones longer).
 Condensed over the horizon, every output y at samples j = 1 .. N is Y = Phi z0 + Gamma M u with
@@ -59,7 +68,9 @@ def blocking_matrix(steps: int, moves: int) -> np.ndarray:
 @dataclass(frozen=True)
 class AxisModel:
     """One axis: the continuous model (a, b: input v), its output rows ``c`` (name -> row vector
-    on z), the servo's own continuous (a_servo, b_servo: input c) and state size."""
+    on z), the servo's own continuous (a_servo, b_servo: input c), and the perception filters
+    appended to the state (``filters``: (source row on the state before the filter, (A_f, B_f))),
+    in order."""
 
     name: str
     a: np.ndarray
@@ -67,19 +78,46 @@ class AxisModel:
     c: dict
     a_servo: np.ndarray
     b_servo: np.ndarray
+    filters: tuple = ()
 
     @property
     def n(self) -> int:
-        return self.a.shape[0]
+        return self.a.shape[0] + sum(af.shape[0] for _, (af, _) in self.filters)
 
     def discrete(self, h_s: float) -> tuple[np.ndarray, np.ndarray]:
-        """(Ad, Bd) of z at step ``h_s`` (exact ZOH of v)."""
-        return zoh(self.a, self.b, h_s)
+        """(Ad, Bd) of z at step ``h_s`` (exact ZOH of v; the filters' inputs held over the step)."""
+        return self._filtered(*zoh(self.a, self.b, h_s), h_s, 0)
 
     def servo_discrete(self, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
-        """(Ad, Bd) of the servo state x alone with the command c held over a frame ``dt_s``: the
-        plant kernel's own step (``plant_step`` within its limits)."""
-        return zoh(self.a_servo, self.b_servo, dt_s)
+        """(Ad, Bd) of the state after [c, c_dot] (the servo, then the filters) with the command c held
+        over a frame ``dt_s``: the plant kernel's own step (``plant_step`` within its limits)."""
+        return self._filtered(*zoh(self.a_servo, self.b_servo, dt_s), dt_s, 2)
+
+    def _filtered(self, ad, bd, step_s, skip):
+        for row, (af, bf) in self.filters:
+            afd, bfd = zoh(af, bf, step_s)
+            n, k = ad.shape[0], af.shape[0]
+            a = np.zeros((n + k, n + k))
+            a[:n, :n], a[n:, n:] = ad, afd
+            a[n:, :n] = np.outer(bfd[:, 0], row[skip:])
+            ad, bd = a, np.vstack([bd, np.zeros((k, bd.shape[1]))])
+        return ad, bd
+
+
+def perceive(model: AxisModel, source: str, tf, name: str) -> AxisModel:
+    """``model`` with output ``source`` through the perception model ``tf`` = (num, den) in s
+    (``cueing.perception``): the filter's state appended, the perceived output as row ``name``."""
+    from cueing.perception import state_space
+
+    row = model.c[source]
+    if row[:2].any():
+        raise ValueError(f"{model.name}: the perceived output {source} must not read the command c, c_dot")
+    af, bf, cf, df = state_space(tf)
+    k = af.shape[0]
+    rows = {key: np.r_[r, np.zeros(k)] for key, r in model.c.items()}
+    rows[name] = np.r_[df[0, 0] * row, cf[0]]
+    return AxisModel(model.name, model.a, model.b, rows, model.a_servo, model.b_servo,
+                     model.filters + ((row, (af, bf)),))
 
 
 def _augment(a_s: np.ndarray, b_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -35,6 +35,9 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from cueing.constants import G_FPS2, M_PER_FT
+from cueing.perception import (CANAL_DEN_S, CANAL_NUM_S, CANAL_TAU_A_S, CANAL_TAU_L_S,  # noqa: F401 (public names)
+                               OTOLITH_DEN_S, OTOLITH_K, OTOLITH_NUM_S, OTOLITH_TAU_A_S, OTOLITH_TAU_L_S,
+                               OTOLITH_TAU_S_S)
 
 METRIC_NAMES = (
     "corr_az", "gain_az_scaled", "lag_az_ms", "corr_cmd_meas", "meas_over_cmd", "gain_1rad", "phase_1rad_deg",
@@ -60,13 +63,6 @@ OMEGA_1RAD_S = 1.0
 SEGMENT_PERIODS = 5
 """Welch segments hold 5 periods of 1 rad/s (31.4 s), so 1 rad/s is exactly the 5th bin."""
 
-# Young & Meiry (1968), "A revised dynamic otolith model", Aerospace Medicine 39(6):
-# afferent response to specific force K (tau_a s + 1)/((tau_L s + 1)(tau_s s + 1)).
-OTOLITH_K = 0.4
-OTOLITH_TAU_A_S = 13.2
-OTOLITH_TAU_L_S = 5.33
-OTOLITH_TAU_S_S = 0.66
-
 # Sinacori's motion-fidelity regions at 1 rad/s, as revised for translational
 # cues by Schroeder (NASA/TP-1999-208766): gain (motion/aircraft) and phase
 # distortion |phase| (deg). See docs/metrics.md for the provenance of these numbers.
@@ -80,11 +76,6 @@ FIDELITY_MEDIUM_PHASE_MAX_DEG = 40.0
 COHERENCE_MIN = 0.5
 """Below this squared coherence at 1 rad/s the cab's 1 rad/s motion is mostly not the aircraft's: ``low``."""
 
-# Semicircular-canal model with adaptation (Telban & Cardullo, NASA/CR-2005-213747), perceived angular
-# rate over angular rate: tau_L tau_a s^2 / ((tau_L s + 1)(tau_a s + 1)); the cupula's short time constant
-# (5 ms) lies beyond the 30 Hz Nyquist frequency of a 60 Hz frame and is left out.
-CANAL_TAU_L_S = 5.73
-CANAL_TAU_A_S = 80.0
 PITCH_RATE_THRESHOLD_DPS = 3.6
 """Pitch-rate perception threshold of Reid & Nahon's washout study (the thesis's refs. [4-6]), as usually quoted."""
 
@@ -298,9 +289,7 @@ def otolith_filter(dt_s: float) -> tuple[np.ndarray, np.ndarray]:
     """(b, a), a[0] = 1, of :func:`otolith`'s filter at frame time ``dt_s`` (``scipy.signal.bilinear``)."""
     from scipy import signal
 
-    b_s = [OTOLITH_K * OTOLITH_TAU_A_S, OTOLITH_K]
-    a_s = [OTOLITH_TAU_L_S * OTOLITH_TAU_S_S, OTOLITH_TAU_L_S + OTOLITH_TAU_S_S, 1.0]
-    b, a = signal.bilinear(b_s, a_s, fs=1.0 / dt_s)
+    b, a = signal.bilinear(OTOLITH_NUM_S, OTOLITH_DEN_S, fs=1.0 / dt_s)
     return b / a[0], a / a[0]
 
 
@@ -370,9 +359,7 @@ def canal_filter(dt_s: float) -> tuple[np.ndarray, np.ndarray]:
     """(b, a), a[0] = 1, of :func:`rot_cue_exceed_frac`'s canal model at frame time ``dt_s`` (Tustin)."""
     from scipy import signal
 
-    b_s = [CANAL_TAU_L_S * CANAL_TAU_A_S, 0.0, 0.0]
-    a_s = [CANAL_TAU_L_S * CANAL_TAU_A_S, CANAL_TAU_L_S + CANAL_TAU_A_S, 1.0]
-    b, a = signal.bilinear(b_s, a_s, fs=1.0 / dt_s)
+    b, a = signal.bilinear(CANAL_NUM_S, CANAL_DEN_S, fs=1.0 / dt_s)
     return b / a[0], a / a[0]
 
 

@@ -7,9 +7,11 @@ plant and the observer; p50, p99, max in ms, the first frame left out; the wall 
 what other processes take of the cores: the load average is printed), the QP iterations per
 solve (mean, max), the failed solves and the frames solved before any fault latched (a solver
 that keeps failing hands the cab to the fade, whose frames are cheap). Target: p99 under 2 ms.
-The last line is ``mpc_frame_ms_p99=<ms>``, the wall-time p99 of the default solver.
+The last line is ``mpc_frame_ms_p99=<ms>``, the wall-time p99 of the default solver. With
+``--perception``: the default solver only, with ``mpc.perception`` off then on (the last line
+the p99 with it on).
 
-    python bench/mpc_speed.py [frames]
+    python bench/mpc_speed.py [frames] [--perception]
 """
 
 from __future__ import annotations
@@ -33,8 +35,9 @@ OSQP_MAX_ITER = 4000  # ADMM needs far more than the default bound on this probl
 FC1 = Path(__file__).resolve().parents[1] / "maneuvers" / "histories" / "fc1.csv"
 
 
-def frame_times(solver: str, inputs: np.ndarray, dt: float, max_iter: int | None = None):
-    m = MpcConfig(solver=solver) if max_iter is None else MpcConfig(solver=solver, max_iter=max_iter)
+def frame_times(solver: str, inputs: np.ndarray, dt: float, max_iter: int | None = None, perception: bool = False):
+    kw = dict(solver=solver, perception=perception)
+    m = MpcConfig(**kw) if max_iter is None else MpcConfig(max_iter=max_iter, **kw)
     cfg = CueingConfig(name=solver, algorithm="mpc", mpc=m)
     base = build_plant(cfg.plant, dt)
     group = HostGroup(ClosedLoop(algorithm("mpc"), plant("motion-base")), [cfg], dt, base.params[None, :],
@@ -57,18 +60,22 @@ def main() -> None:
     data = np.genfromtxt(FC1, delimiter=",", names=True)
     inputs = np.column_stack([data[name] for name in AIRCRAFT_INPUTS])
     dt = float(data["t_s"][1] - data["t_s"][0])
-    if len(sys.argv) > 1:
-        inputs = inputs[:int(sys.argv[1])]
+    args = [a for a in sys.argv[1:] if a != "--perception"]
+    perception = len(args) < len(sys.argv) - 1
+    if args:
+        inputs = inputs[:int(args[0])]
     frame_times("daqp", inputs[:60], dt)  # compile the loop's drivers once
     default = MpcConfig().solver
     p99 = {}
     print("load average %.2f %.2f %.2f" % os.getloadavg())
-    runs = [(solver, None) for solver in SOLVERS] + [("osqp", OSQP_MAX_ITER)]
-    for solver, max_iter in runs:
-        ms, cpu, its, failures, solved = frame_times(solver, inputs, dt, max_iter)
+    runs = [(solver, None, False) for solver in SOLVERS] + [("osqp", OSQP_MAX_ITER, False)]
+    if perception:
+        runs = [(default, None, False), (default, None, True)]
+    for solver, max_iter, per in runs:
+        ms, cpu, its, failures, solved = frame_times(solver, inputs, dt, max_iter, per)
         if max_iter is None:
             p99[solver] = float(np.percentile(ms, 99))
-        label = solver if max_iter is None else f"{solver}/{max_iter}"
+        label = (solver if max_iter is None else f"{solver}/{max_iter}") + ("+perception" if per else "")
         print(f"{label:10s} frames={ms.size} wall_ms p50={np.percentile(ms, 50):.3f} p99={np.percentile(ms, 99):.3f} "
               f"max={ms.max():.3f}  cpu_ms p50={np.percentile(cpu, 50):.3f} p99={np.percentile(cpu, 99):.3f}  "
               f"iterations/solve mean={its.mean():.1f} max={its.max():.0f}  failures={failures}  "

@@ -84,10 +84,10 @@ def test_with_perception_the_unconstrained_mpc_is_the_least_squares_solution():
     inst = algorithm("mpc").make(cfg, DT)
     m, axis = cfg.mpc, inst.pitch
     base = pitch_model(cfg.plant)
-    z0 = np.array([1.5, -2.0, 0.3, 4.0, 1.2, -3.0])
+    z0 = np.array([0.15, -0.2, 0.03, 0.4, 0.12, -0.3])  # small: the plan stays inside the travel
     axis.z[:] = 0.0
     axis.z[:6] = z0
-    r = np.linspace(-2.0, 1.0, m.steps)  # a perceived cue reference over the horizon, ft/s^2
+    r = np.linspace(-0.2, 0.1, m.steps)  # a perceived cue reference over the horizon, ft/s^2
     v0 = axis.solve((r,))
     h = m.horizon_s / m.steps
     b, a = _zoh_filter(OTOLITH_TF, h)

@@ -52,7 +52,7 @@ from cueing.layout import CORE_PARAMS, LANES, O, P, U
 from cueing.mpc.model import perceive, pitch_model, predict, roll_model
 from cueing.mpc.qp import AxisQp, make_solver
 from cueing.params import compile_params
-from cueing.perception import CANAL, OTOLITH
+from cueing.perception import CANAL, OTOLITH, state_space
 from cueing.plant.build import zoh
 from cueing.systems import HostAlgorithm, register
 from cueing.tables import AIRCRAFT_INPUTS, COMMANDS, INPUTS, OUTPUTS, Region
@@ -156,8 +156,6 @@ class _PerceivedReference:
     each frame x steps with ZOH(A, B) at dt and r_0 held."""
 
     def __init__(self, tf, h_s: float, steps: int, dt_s: float):
-        from cueing.perception import state_space
-
         a, b, c, d = state_space(tf)
         ah, bh = zoh(a, b, h_s)
         k = a.shape[0]

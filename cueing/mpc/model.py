@@ -41,6 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cueing.constants import D2R, G_FPS2
+from cueing.perception import state_space
 from cueing.plant.build import pitch_servo4, servo2, zoh
 from cueing.plant.config import PlantConfig
 
@@ -107,8 +108,6 @@ class AxisModel:
 def perceive(model: AxisModel, source: str, tf, name: str) -> AxisModel:
     """``model`` with output ``source`` through the perception model ``tf`` = (num, den) in s
     (``cueing.perception``): the filter's state appended, the perceived output as row ``name``."""
-    from cueing.perception import state_space
-
     row = model.c[source]
     if row[:2].any():
         raise ValueError(f"{model.name}: the perceived output {source} must not read the command c, c_dot")

@@ -3,12 +3,12 @@
     python bench/mpc_scores.py [--seeds 1 2 3 4 5] [--out DIR] [--bode docs/img/mpc-bode.png]
 
 fc1 and fc2 are flown at each seed (``flightsim.sweep``: turbulence, pilot remnant and sensor noise
-from the seed), and every configuration of that condition (its thesis presets, ``final``, ``mpc``
-and ``mpc-preview``) replays each flight closed loop. The table gives, per condition, the mean over
-the seeds of the composite ``cue_defect_score`` (docs/metrics.md, lower is better), the correlation
+from the seed), and every configuration of that condition (its thesis presets, ``final``, ``mpc``,
+``mpc-preview`` and ``mpc-perceived``) replays each flight closed loop. The table gives, per
+condition, the mean over the seeds of the composite ``cue_defect_score`` (docs/metrics.md, lower is better), the correlation
 and the scaled gain of cab vs aircraft a_z, the share of frames at a limit, the largest |pitch|, the
 RMS jerk, and the OMCT heave gain and phase at 1 rad/s (``flightsim.fidelity.omct``, the condition's
-q-bar), for the two MPC configurations, the best thesis preset of the condition (lowest mean score)
+q-bar), for the three MPC configurations, the best thesis preset of the condition (lowest mean score)
 and ``final``. The Bode plot draws the OMCT heave describing function of ``mpc`` beside the best CW
 and AF1 presets of fc1. Last line: ``mpc_score_margin_fc1=`` and ``_fc2=`` (best thesis preset's
 score less the causal MPC's: positive when the MPC is better).
@@ -31,7 +31,7 @@ sys.path.insert(0, str(ROOT))
 COLUMNS = (("cue_defect_score", "score", "{:.3f}"), ("corr_az", "corr a_z", "{:.3f}"),
            ("gain_az_scaled", "gain a_z", "{:.3f}"), ("limit_time_frac", "at limit", "{:.1%}"),
            ("max_pitch_deg", "max |theta| (deg)", "{:.2f}"), ("jerk_rms", "jerk RMS (m/s^3)", "{:.3f}"))
-MPC = ("mpc", "mpc-preview")
+MPC = ("mpc", "mpc-preview", "mpc-perceived")
 QBAR_PSF = {"fc1": 134.0, "fc2": 411.0}  # the thesis's two flight conditions (Sec. 5.3.1)
 
 
@@ -87,7 +87,7 @@ def main() -> None:
         presets = {c: v for c, v in thesis.items() if c.startswith(fc + "/")}
         best = min(presets, key=lambda c: presets[c]["cue_defect_score"])
         margins[fc] = presets[best]["cue_defect_score"] - m[(fc, "mpc")]["cue_defect_score"]
-        for name, label in ((MPC[0], "mpc (causal)"), (MPC[1], "mpc-preview (1 s)"),
+        for name, label in ((MPC[0], "mpc (causal)"), (MPC[1], "mpc-preview (1 s)"), (MPC[2], "mpc-perceived"),
                             (best, f"{best} (best thesis preset)"), ("final", "final")):
             v = m[(fc, name)]
             gain, phase, limited = omct_1rad(name, QBAR_PSF[fc])

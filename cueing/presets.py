@@ -26,17 +26,27 @@ LISTING_EXACT = ("options.reference=listing", "options.neutral_return_rad_s=0", 
 MODIFIED_SUFFIX = "+set"  # the name of a configuration changed by --set overrides: "final+set"
 
 
+@lru_cache(maxsize=None)
+def _preset_file(name: str) -> dict[str, dict[str, Any]]:
+    return tomllib.loads(resources.files("cueing").joinpath("presets", name).read_text(encoding="utf-8"))
+
+
 @lru_cache(maxsize=1)
 def _presets() -> dict[str, dict[str, Any]]:
     out: dict[str, dict[str, Any]] = {}
     for name in PRESET_FILES:
-        out.update(tomllib.loads(resources.files("cueing").joinpath("presets", name).read_text(encoding="utf-8")))
+        out.update(_preset_file(name))
     return out
 
 
 def preset_names() -> list[str]:
-    """All preset names, in the order of the thesis tables, ``final`` last."""
+    """All preset names: the thesis's in the order of its tables, ``final``, then the MPC ones."""
     return list(_presets())
+
+
+def thesis_preset_names() -> list[str]:
+    """The thesis's 22 presets and ``final`` (``PRESET_FILES[0]``), in the order of its tables."""
+    return list(_preset_file(PRESET_FILES[0]))
 
 
 def preset_rating(name: str) -> int | None:

@@ -290,8 +290,8 @@ def test_presets_lists_the_thesis_23_and_the_mpc_ones(capsys):
     assert main(["presets"]) == 0
     text = capsys.readouterr().out
     names = preset_names()
-    assert len(names) == 25 and len(set(names)) == 25 and names[-2:] == ["mpc", "mpc-preview"]
-    names = names[:-2]
+    assert len(names) == 26 and len(set(names)) == 26 and names[-3:] == ["mpc", "mpc-preview", "mpc-perceived"]
+    names = names[:-3]
     # Tables 5.1-5.6: F.C. I AF1 x4, AF2 x2, CW x4; F.C. II AF1 x4, AF2 x3, CW x5
     counts = {"fc1": {"af1": 4, "af2": 2, "cw": 4}, "fc2": {"af1": 4, "af2": 3, "cw": 5}}
     fc = [f"{c}/{a}-{i}" for c, algs in counts.items() for a, k in algs.items() for i in range(1, k + 1)]

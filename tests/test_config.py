@@ -10,7 +10,7 @@ from cueing.config import CueingConfig
 from cueing.core import compile_params
 from cueing.errors import ConfigError
 from cueing.layout import N_INPUTS, N_OUTPUTS, O_KP, O_SC2, U_ACCEL_MEAS_V, U_AZ_FPS2, U_QBAR_PSF
-from cueing.presets import load_config, preset_names, preset_rating
+from cueing.presets import load_config, preset_rating, thesis_preset_names
 from cueing.typedconfig import assignments_to_mapping, from_mapping
 from flightsim.configio import to_toml
 
@@ -35,7 +35,7 @@ RATINGS = {"fc1/af1-1": 1, "fc1/af1-2": 1, "fc1/cw-1": 1, "fc1/cw-2": 2, "fc1/af
 
 
 def test_all_thesis_presets_are_shipped_with_their_table_values():
-    assert sorted(preset_names()) == sorted(list(THESIS) + ["final"])
+    assert sorted(thesis_preset_names()) == sorted(list(THESIS) + ["final"])
     for name, row in THESIS.items():
         cfg = load_config(name)
         h = cfg.heave

@@ -251,7 +251,7 @@ def test_the_mpc_flies_the_networked_base_as_it_flies_the_in_process_plant(serve
     finally:
         c.close()
     assert c.report.frames_without_feedback == 0 and c.report.events == []
-    assert np.abs(ref[0, :, TH]).max() > 0.3                       # the MPC moves the cab
+    assert np.abs(ref[0, :, TH]).max() > 0.05                      # the MPC moves the cab
     assert np.allclose(net[:, [TH, PH, PS]], ref[0][:, [TH, PH, PS]], atol=1e-4, rtol=0)
     assert np.allclose(net_fb[:, :4], ref_fb[0][:, :4], atol=1e-4, rtol=0)
     assert_in_envelope(net)

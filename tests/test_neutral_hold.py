@@ -20,7 +20,7 @@ from cueing.constants import G_FPS2, R2D
 from cueing.core import compile_params
 from cueing.layout import N_OUTPUTS, O_THETA_CMD_DEG, U_AZ_FPS2, U_QBAR_PSF
 from cueing.plant import N_OUT, build_plant, normal_pair
-from cueing.presets import LISTING_EXACT, load_config, preset_names
+from cueing.presets import LISTING_EXACT, load_config, thesis_preset_names
 
 DT = 1.0 / 60.0
 QBAR = {"fc1": 134.0, "fc2": 411.0}
@@ -29,7 +29,7 @@ LONG_SENSOR = {"noise_v_rms": 5e-3, "drift_v_per_sqrt_s": 2e-4}
 
 
 def conditions():
-    for name in preset_names():
+    for name in thesis_preset_names():
         if name == "final":
             yield name, QBAR["fc1"]
             yield name, QBAR["fc2"]

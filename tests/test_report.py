@@ -54,9 +54,9 @@ def _rows(out: Path) -> list[dict[str, str]]:
 
 
 def test_attribute_ratings_cover_the_22_presets_as_the_tables_print_them():
-    from cueing.presets import preset_names
+    from cueing.presets import thesis_preset_names
 
-    assert {p for p in preset_names() if p != "final"} == set(THESIS_OVERALL)
+    assert {p for p in thesis_preset_names() if p != "final"} == set(THESIS_OVERALL)
     for p in THESIS_OVERALL:
         r = ratings(p)
         assert r["pilot_overall"] == THESIS_OVERALL[p]

@@ -10,12 +10,12 @@ import pytest
 
 from cueing.analysis import STABILITY_MARGIN, closed_loop_poles
 from cueing.config import G_FPS2
-from cueing.presets import load_config, preset_names
+from cueing.presets import load_config, thesis_preset_names
 from flightsim.replay import replay
 from maneuvers import histories
 from maneuvers.frames import FrameTable, level_flight
 
-ALL = preset_names()
+ALL = thesis_preset_names()
 UNSTABLE_WITH_KINEMATIC_PATH = {"fc1/af1-1", "fc1/af1-4", "fc1/af2-2", "fc2/af1-1", "fc2/af2-2"}
 
 

@@ -19,6 +19,7 @@ from cueing.mpc.qp import make_solver
 from cueing.plant import PlantConfig, build_plant
 from cueing.systems import ClosedLoop, algorithm, plant
 from cueing.tables import METRICS, OUTPUTS, PLANT_OUTPUTS
+from test_mpc_model import _simulated  # the prediction built apart, by simulation
 
 DT = 1.0 / 60.0
 TH = OUTPUTS.row["theta_cmd_deg"]
@@ -53,31 +54,6 @@ def _run(cfgs, inputs, future=None):
     return group, out, fb
 
 
-def _simulated_prediction(model, h_s, steps, moves, name):
-    """(Phi, G) of output ``name`` by simulating the ZOH model (scipy expm) from unit states and
-    unit moves: a construction apart from ``cueing.mpc.model.predict``."""
-    from scipy.linalg import expm
-
-    n = model.n
-    big = np.zeros((n + 1, n + 1))
-    big[:n, :n], big[:n, n] = model.a, model.b[:, 0]
-    e = expm(big * h_s)
-    ad, bd, c = e[:n, :n], e[:n, n], model.c[name]
-    edges = block_edges(steps, moves)
-    phi, g = np.zeros((steps, n)), np.zeros((steps, moves))
-    for i in range(n):
-        z = np.eye(n)[i]
-        for j in range(steps):
-            z = ad @ z
-            phi[j, i] = c @ z
-    for b in range(moves):
-        z = np.zeros(n)
-        for j in range(steps):
-            z = ad @ z + bd * (1.0 if edges[b] <= j < edges[b + 1] else 0.0)
-            g[j, b] = c @ z
-    return phi, g
-
-
 def test_unconstrained_mpc_equals_the_closed_form_lq_gain():
     """Huge travel, rates and accelerations: no constraint binds, and the QP's moves are the least
     squares u = -H^-1 F [z0; r] with H, F from independently simulated unit responses."""
@@ -94,9 +70,9 @@ def test_unconstrained_mpc_equals_the_closed_form_lq_gain():
     v0 = axis.solve((r,))
     h = m.horizon_s / m.steps
     model = axis.model
-    cue_phi, cue_g = _simulated_prediction(model, h, m.steps, m.moves, "cue_fps2")
-    ang_phi, ang_g = _simulated_prediction(model, h, m.steps, m.moves, "angle_deg")
-    rate_phi, rate_g = _simulated_prediction(model, h, m.steps, m.moves, "cmd_rate_dps")
+    cue_phi, cue_g = _simulated(model, h, m.steps, m.moves, "cue_fps2")
+    ang_phi, ang_g = _simulated(model, h, m.steps, m.moves, "angle_deg")
+    rate_phi, rate_g = _simulated(model, h, m.steps, m.moves, "cmd_rate_dps")
     edges = block_edges(m.steps, m.moves)
     lengths = np.diff(edges).astype(float)
     hess = (m.az_weight * cue_g.T @ cue_g + m.neutral_weight * ang_g.T @ ang_g + m.rate_weight * rate_g.T @ rate_g

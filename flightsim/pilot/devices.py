@@ -58,23 +58,11 @@ def _axis_rules(self) -> None:
 
 
 @dataclass(frozen=True)
-class PitchAxis:
-    """The pitch stick's axis (SDL index), rest value, travel, dead band (fraction of travel), inversion."""
+class _Axis:
+    """A stick axis (SDL index), rest value, travel, dead band (fraction of travel), inversion; each
+    control's class below sets its section and the defaults that differ."""
 
-    SECTION: ClassVar[str] = "pitch"
-    axis: int = setting(1, within(0, AXIS_MAX))
-    invert: bool = True
-    center: float = setting(0.0, within(-1.0, 1.0))
-    lo: float = setting(-1.0, within(-1.0, 1.0))
-    hi: float = setting(1.0, within(-1.0, 1.0))
-    dead_band: float = setting(0.05, within(0.0, 0.5, "a fraction of the travel"))
-
-    __post_init__ = _axis_rules
-
-
-@dataclass(frozen=True)
-class RollAxis:
-    SECTION: ClassVar[str] = "roll"
+    SECTION: ClassVar[str] = ""
     axis: int = setting(0, within(0, AXIS_MAX))
     invert: bool = False
     center: float = setting(0.0, within(-1.0, 1.0))
@@ -86,18 +74,25 @@ class RollAxis:
 
 
 @dataclass(frozen=True)
-class ThrottleAxis:
+class PitchAxis(_Axis):
+    SECTION: ClassVar[str] = "pitch"
+    axis: int = setting(1, within(0, AXIS_MAX))
+    invert: bool = True
+
+
+@dataclass(frozen=True)
+class RollAxis(_Axis):
+    SECTION: ClassVar[str] = "roll"
+
+
+@dataclass(frozen=True)
+class ThrottleAxis(_Axis):
     """``axis = -1``: no throttle axis (the throttle keys move it)."""
 
     SECTION: ClassVar[str] = "throttle"
     axis: int = setting(3, within(-1, AXIS_MAX, "-1: none, the keys"))
     invert: bool = True
-    center: float = setting(0.0, within(-1.0, 1.0))
-    lo: float = setting(-1.0, within(-1.0, 1.0))
-    hi: float = setting(1.0, within(-1.0, 1.0))
     dead_band: float = setting(0.0, within(0.0, 0.5, "a fraction of the travel"))
-
-    __post_init__ = _axis_rules
 
 
 @dataclass(frozen=True)

@@ -19,7 +19,8 @@ from cueing.host import HostGroup
 from cueing.systems import ClosedLoop, algorithm, plant
 from cueing.tables import METRICS, OUTPUTS, PLANT_OUTPUTS
 from flightsim.fidelity import metrics as M
-from test_mpc import DT, FAULT, THETA_MEAS, TH, _cfg, _level, _simulated_prediction
+from test_mpc import DT, FAULT, THETA_MEAS, TH, _cfg, _level
+from test_mpc_model import _simulated
 
 PHI_MEAS = PLANT_OUTPUTS.row["phi_meas_deg"]
 
@@ -91,11 +92,11 @@ def test_with_perception_the_unconstrained_mpc_is_the_least_squares_solution():
     v0 = axis.solve((r,))
     h = m.horizon_s / m.steps
     b, a = _zoh_filter(OTOLITH_TF, h)
-    cue_phi, cue_g = _simulated_prediction(base, h, m.steps, m.moves, "cue_fps2")
+    cue_phi, cue_g = _simulated(base, h, m.steps, m.moves, "cue_fps2")
     free = signal.lfilter(b, a, np.r_[base.c["cue_fps2"] @ z0, cue_phi @ z0])[1:]
     per_g = signal.lfilter(b, a, np.vstack([np.zeros(m.moves), cue_g]), axis=0)[1:]
-    ang_phi, ang_g = _simulated_prediction(base, h, m.steps, m.moves, "angle_deg")
-    rate_phi, rate_g = _simulated_prediction(base, h, m.steps, m.moves, "cmd_rate_dps")
+    ang_phi, ang_g = _simulated(base, h, m.steps, m.moves, "angle_deg")
+    rate_phi, rate_g = _simulated(base, h, m.steps, m.moves, "cmd_rate_dps")
     lengths = np.diff(block_edges(m.steps, m.moves)).astype(float)
     hess = (m.az_weight * per_g.T @ per_g + m.neutral_weight * ang_g.T @ ang_g + m.rate_weight * rate_g.T @ rate_g
             + m.effort_weight * np.diag(lengths))
